@@ -157,6 +157,9 @@ struct MissionBatch::Impl {
   std::vector<Vec3> p_deck_E;  ///< per lane: nominal + offset
   Vec3 p_launch_E;
   Mat3 R_EL;        ///< NED at the launch site
+  /// Unit normal of the ascent plane (the great circle through the launch site along the launch
+  /// azimuth, fixed in ECEF), pointing left of the flight direction.
+  Vec3 n_ascent_E;
 
   // Navigation per lane.
   std::vector<std::shared_ptr<const NormalSource>> noise;
@@ -175,6 +178,9 @@ struct MissionBatch::Impl {
   std::vector<Vec3> predicted_impact_E;
   std::vector<Vec3> predicted_vel_E;
   std::vector<double> predicted_tof_s;
+  /// Drag scale estimated in flight: measured specific force over the predictor's drag model while
+  /// the engines are off (corrects the predictions for C_A, density and head-wind errors).
+  std::vector<double> drag_scale;
   std::vector<double> last_miss_m;
   std::vector<double> last_range_past_m;  ///< [m] predicted impact past the target at the last prediction
   std::vector<double> meco_planned_t;     ///< [s] interpolated range-cutoff time
@@ -198,12 +204,44 @@ struct MissionBatch::Impl {
   // (impact predictor).
   double drag_mach_step = 0.1;
   std::vector<double> drag_area_by_mach;
+  /// Lateral force area [m^2] of the vehicle flying engine first, tilted by `deg` whole degrees
+  /// to the airflow, with its CG at body x `cg_x_m`: the force perpendicular to the airflow, positive
+  /// toward the side the engine end leans to, over qbar. Body: S (C_A sin th + C_N cos th) of the
+  /// table at 180 deg - th (C_A < 0 there: the axial force points from the engines to the nose).
+  /// With grid fins, plus the force the fins must exert at their centre of pressure to trim the
+  /// body's moment about the CG, M_y = q S (l C_m + (x_ref - x_cg) C_N): -cos th M_y / (q (x_fin -
+  /// x_cg)). The body terms nearly cancel at a few degrees and the fins' trim force opposes the
+  /// body's, so the curve changes sign near 8 deg for the default vehicle: the descent steering
+  /// inverts the whole curve instead of using a slope.
   double drag_area_m2(double mach) const {
     const double u = std::max(mach, 0.0) / drag_mach_step;
     const std::size_t k = std::min(static_cast<std::size_t>(u), drag_area_by_mach.size() - 2);
     const double f = std::min(u - static_cast<double>(k), 1.0);
     return drag_area_by_mach[k] + f * (drag_area_by_mach[k + 1] - drag_area_by_mach[k]);
   }
+  static constexpr int kLiftTiltDeg = 30;
+  struct LiftCoefficients {
+    double ca = 0, cn = 0, cm = 0;
+  };
+  std::vector<std::array<LiftCoefficients, kLiftTiltDeg + 1>> lift_by_mach;
+  double lift_area_m2(double mach, int deg, double cg_x_m, bool with_fins) const {
+    const double u = std::max(mach, 0.0) / drag_mach_step;
+    const std::size_t k = std::min(static_cast<std::size_t>(u), lift_by_mach.size() - 2);
+    const double f = std::min(u - static_cast<double>(k), 1.0);
+    const std::size_t d = static_cast<std::size_t>(std::clamp(deg, 0, kLiftTiltDeg));
+    const LiftCoefficients& lo = lift_by_mach[k][d];
+    const LiftCoefficients& hi = lift_by_mach[k + 1][d];
+    const double ca = lo.ca + f * (hi.ca - lo.ca), cn = lo.cn + f * (hi.cn - lo.cn), cm = lo.cm + f * (hi.cm - lo.cm);
+    const double th = static_cast<double>(d) * std::numbers::pi / 180.0;
+    double area = lift_ref_area_m2 * (ca * std::sin(th) + cn * std::cos(th));
+    const double arm_fin = fin_x_cp_m - cg_x_m;
+    if (with_fins && arm_fin > 1.0) {
+      const double m_y = lift_ref_area_m2 * (lift_ref_length_m * cm + (lift_mrp_x_m - cg_x_m) * cn);
+      area -= std::cos(th) * m_y / arm_fin;
+    }
+    return area;
+  }
+  double lift_ref_area_m2 = 0, lift_ref_length_m = 0, lift_mrp_x_m = 0, fin_x_cp_m = 0;
   // Dry-mass dispersion: a point mass at this body x (the structure's CG).
   double dry_cg_x_m = 15.0;
 
@@ -219,8 +257,11 @@ struct MissionBatch::Impl {
   void event(int i, MissionEvent e, double t, const std::string& note = "");
   void record_row(int i, double t);
   /// Point-mass prediction to the altitude `stop_alt_m` (ellipsoid): position, velocity and time.
+  /// With `with_landing_burn`, the landing burn is flown too (lit when stopping at the throttle
+  /// planned by the ignition predictor needs all of it; thrust against the velocity, a gravity-turn
+  /// descent) and the prediction ends where it stops or reaches `stop_alt_m`.
   bool predict_impact(int i, const PointState& s0, bool with_entry_burn, Vec3& impact_E, double& tof_s,
-                      double stop_alt_m, Vec3* v_end_E = nullptr) const;
+                      double stop_alt_m, Vec3* v_end_E = nullptr, bool with_landing_burn = false) const;
 };
 
 MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> lanes, MissionOptions opts)
@@ -269,6 +310,10 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   p_launch_E = ecef_from_geodetic(earth, {m.launch.lat_rad, m.launch.lon_rad, m.launch.alt_m});
   R_EL = R_EN(earth, m.launch.lat_rad, m.launch.lon_rad);
   {
+    const Vec3 az_L_E = R_EL.col(0) * std::cos(m.ascent.azimuth_rad) + R_EL.col(1) * std::sin(m.ascent.azimuth_rad);
+    n_ascent_E = p_launch_E.cross(az_L_E).normalized();
+  }
+  {
     const MassPropertiesAt dry = mass->at(0.0, 0.0, 0.0);
     dry_cg_x_m = dry.p_BoBcm_B_m.x();
     const aerodb::AeroTable& table = *v.aero_table;
@@ -278,8 +323,31 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
       table.lookup_one(k * drag_mach_step, std::numbers::pi, 0.0, std::span<double>(c.data(), table.n_coefficients()),
                        aerodb::OutOfRange::kClamp);
       const double ca = i_ca >= 0 ? c[static_cast<std::size_t>(i_ca)] : 0.0;
-      drag_area_by_mach.push_back(std::fabs(ca) * table.metadata().ref_area_m2);
+      // Deployed grid fins at zero deflection add their axial force (count x area x |C_A(Mach, 0)|):
+      // 5-15 % of the body's drag, and the descent's prediction is sensitive to a few per cent.
+      double fin_area = 0.0;
+      if (v.grid_fins && v.grid_fins->table) {
+        const aerodb::AeroTable& ft = *v.grid_fins->table;
+        const int f_ca = ft.coefficient_index("CA");
+        std::array<double, aerodb::AeroTable::kMaxCoefficients> cf{};
+        ft.lookup_one(k * drag_mach_step, 0.0, 0.0, std::span<double>(cf.data(), ft.n_coefficients()), aerodb::OutOfRange::kClamp);
+        if (f_ca >= 0) fin_area = v.grid_fins->count * v.grid_fins->area_m2 * std::fabs(cf[static_cast<std::size_t>(f_ca)]);
+      }
+      drag_area_by_mach.push_back(std::fabs(ca) * table.metadata().ref_area_m2 + fin_area);
+      std::array<LiftCoefficients, kLiftTiltDeg + 1> row{};
+      const int i_cn = table.coefficient_index("CN"), i_cm = table.coefficient_index("Cm");
+      for (int d = 0; d <= kLiftTiltDeg && i_ca >= 0 && i_cn >= 0; ++d) {
+        table.lookup_one(k * drag_mach_step, std::numbers::pi - d * std::numbers::pi / 180.0, 0.0,
+                         std::span<double>(c.data(), table.n_coefficients()), aerodb::OutOfRange::kClamp);
+        row[static_cast<std::size_t>(d)] = {c[static_cast<std::size_t>(i_ca)], c[static_cast<std::size_t>(i_cn)],
+                                            i_cm >= 0 ? c[static_cast<std::size_t>(i_cm)] : 0.0};
+      }
+      lift_by_mach.push_back(row);
     }
+    lift_ref_area_m2 = table.metadata().ref_area_m2;
+    lift_ref_length_m = table.metadata().ref_length_m;
+    lift_mrp_x_m = table.metadata().mrp_B_m ? (*table.metadata().mrp_B_m)[0] : 0.0;
+    fin_x_cp_m = v.grid_fins ? v.grid_fins->x_cp_m : 0.0;
   }
 
   const auto lane_in = [&](int i) -> const LaneInputs& { return in[static_cast<std::size_t>(std::min(i, n - 1))]; };
@@ -294,6 +362,7 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   predicted_impact_E.assign(unp, Vec3::Zero());
   predicted_vel_E.assign(unp, Vec3::Zero());
   predicted_tof_s.assign(unp, kNaN);
+  drag_scale.assign(unp, 1.0);
   last_miss_m.assign(unp, kNaN);
   last_range_past_m.assign(unp, kNaN);
   meco_planned_t.assign(unp, std::numeric_limits<double>::infinity());
@@ -501,12 +570,12 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h) {
   }
 }
 
-bool MissionBatch::Impl::predict_impact(int /*lane*/, const PointState& s0, bool with_entry_burn, Vec3& impact_E,
-                                        double& tof_s, double stop_alt_m, Vec3* v_end_E) const {
+bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_entry_burn, Vec3& impact_E,
+                                        double& tof_s, double stop_alt_m, Vec3* v_end_E, bool with_landing_burn) const {
   // Point mass over the rotating Earth: gravity, Coriolis and centrifugal terms, drag C_D A (engine
   // first) with US76 density, and optionally the planned entry burn (retrograde, full thrust of its
   // engines) between its start altitude and end speed. Fixed-step midpoint rule.
-  const double h = m.descent.predictor_step_s;
+  const double h_coast = m.descent.predictor_step_s;
   const EngineConfig& ec = m.vehicle().engines.engine;
   const int n_entry = static_cast<int>(m.entry_burn.engines.size());
   const double entry_thrust = n_entry * m.entry_burn.throttle * ec.mass_flow_max_kgps * ec.exhaust_velocity_mps;
@@ -515,6 +584,13 @@ bool MissionBatch::Impl::predict_impact(int /*lane*/, const PointState& s0, bool
   PointState s = s0;
   bool burning_done = !with_entry_burn || !m.entry_burn.enabled;
   double burn_t = 0;
+  // Landing burn: the landing engine at the predictor's planned throttle (sea-level thrust).
+  const LandingBurnConfig& lb = m.landing_burn;
+  const double landing_thrust =
+      with_landing_burn ? lb.predictor.throttle_nominal * engines->full_thrust_n(lb.engine, i, 101325.0) : 0.0;
+  const double landing_flow = lb.predictor.throttle_nominal * ec.mass_flow_max_kgps;
+  bool landing = false;
+  const double k_drag = drag_scale[static_cast<std::size_t>(i)];
   auto accel = [&](const Vec3& p, const Vec3& v, double mass_kg, bool burn, double& alt) {
     double sl, cl, so, co;
     fast_geodetic(ellipsoid, p.x(), p.y(), p.z(), sl, cl, so, co, alt);
@@ -524,25 +600,58 @@ bool MissionBatch::Impl::predict_impact(int /*lane*/, const PointState& s0, bool
     const double speed = v.norm();
     Vec3 a = gravitation_E(dyn->model().gravity, p);
     a += Vec3(2.0 * omega * v.y() + omega * omega * p.x(), -2.0 * omega * v.x() + omega * omega * p.y(), 0.0);
-    a -= 0.5 * rho * drag_area_m2(speed / a_sound) * speed / mass_kg * v;
+    a -= 0.5 * rho * k_drag * drag_area_m2(speed / a_sound) * speed / mass_kg * v;
     if (burn && speed > 1.0) a -= entry_thrust / mass_kg * v / speed;
+    if (landing && speed > 1e-3) a -= landing_thrust / mass_kg * v / speed;
     return a;
   };
   double t = 0;
+  double h = h_coast;
   for (int k = 0; k < 4000; ++k) {
+    h = h_coast;
     double alt0;
     const Vec3 a0 = accel(s.p_E_m, s.v_E_mps, s.mass_kg, false, alt0);
-    // Entry-burn window (decided at the start of the step).
-    const Vec3 up = s.p_E_m.normalized();
-    bool burn = false;
-    if (!burning_done && s.v_E_mps.dot(up) < 0 && alt0 < m.entry_burn.start_altitude_m) {
-      burn = s.v_E_mps.norm() > m.entry_burn.end_speed_mps && burn_t < m.entry_burn.max_duration_s;
-      if (!burn) burning_done = true;
+    if (with_landing_burn) {
+      const double sink = -s.v_E_mps.dot(s.p_E_m.normalized());
+      const double height = alt0 - stop_alt;
+      if (!landing && sink > 0 && height < 10000.0 && height > 0 &&
+          sink * sink / (2.0 * height) >= landing_thrust / s.mass_kg + a0.dot(s.p_E_m.normalized())) {
+        landing = true;
+      }
+      if (landing && sink < 1.0) {
+        impact_E = s.p_E_m;
+        tof_s = t;
+        if (v_end_E) *v_end_E = s.v_E_mps;
+        return true;
+      }
     }
-    const Vec3 a0b = burn ? accel(s.p_E_m, s.v_E_mps, s.mass_kg, true, alt0) : a0;
+    // Entry-burn window (decided at the start of the step). The step is cut to land on the burn's
+    // start altitude, end speed and longest duration (a 1 s step would move the burn's end by up to
+    // 60 m/s: kilometres at the ground).
+    const Vec3 up = s.p_E_m.normalized();
+    const double sink = -s.v_E_mps.dot(up);
+    double hs = h;
+    bool burn = false;
+    if (!burning_done && sink > 0 && alt0 < m.entry_burn.start_altitude_m + 1e-6) {
+      const double speed0 = s.v_E_mps.norm();
+      burn = speed0 > m.entry_burn.end_speed_mps + 0.05 && burn_t < m.entry_burn.max_duration_s - 1e-6;
+      if (!burn) {
+        burning_done = true;
+      } else {
+        const double decel = entry_thrust / s.mass_kg - a0.dot(s.v_E_mps / speed0);
+        if (decel > 0) hs = std::min(hs, std::max((speed0 - m.entry_burn.end_speed_mps) / decel, 0.01));
+        hs = std::min(hs, m.entry_burn.max_duration_s - burn_t);
+      }
+    } else if (!burning_done && sink > 0) {
+      hs = std::min(hs, std::max((alt0 - m.entry_burn.start_altitude_m) / sink, 0.0) + 1e-3);
+    }
+    if (with_landing_burn && alt0 - stop_alt < 6000.0) hs = std::min(hs, 0.25);
+    h = hs;
+    const Vec3 a0b = burn || landing ? accel(s.p_E_m, s.v_E_mps, s.mass_kg, burn, alt0) : a0;
+    const double flow = (burn ? entry_flow : 0.0) + (landing ? landing_flow : 0.0);
     const Vec3 p_mid = s.p_E_m + 0.5 * h * s.v_E_mps;
     const Vec3 v_mid = s.v_E_mps + 0.5 * h * a0b;
-    const double m_mid = s.mass_kg - (burn ? 0.5 * h * entry_flow : 0.0);
+    const double m_mid = s.mass_kg - 0.5 * h * flow;
     double alt_mid;
     const Vec3 a_mid = accel(p_mid, v_mid, m_mid, burn, alt_mid);
     const Vec3 p_next = s.p_E_m + h * v_mid;
@@ -559,7 +668,7 @@ bool MissionBatch::Impl::predict_impact(int /*lane*/, const PointState& s0, bool
     }
     s.p_E_m = p_next;
     s.v_E_mps = v_next;
-    s.mass_kg -= burn ? h * entry_flow : 0.0;
+    s.mass_kg -= h * flow;
     t += h;
   }
   return false;
@@ -859,21 +968,6 @@ Vec3 body_aero_moment_B_nm(const aerodb::AeroTable& table, double mach, const Ve
   return m_mrp + arm.cross(f);
 }
 
-/// Lateral force per unit tilt [N / (Pa rad)] of the body flying engine first: the force along the
-/// direction the leading (engine) end is tilted toward, divided by qbar and the tilt, from the table
-/// at 180 deg - `tilt_rad` (CA sin + CN cos, see docs/gnc/mission_phases.md).
-double lateral_force_slope_m2(const aerodb::AeroTable& table, double mach, double tilt_rad) {
-  const int i_ca = table.coefficient_index("CA");
-  const int i_cn = table.coefficient_index("CN");
-  if (i_ca < 0 || i_cn < 0) return 0.0;
-  std::array<double, aerodb::AeroTable::kMaxCoefficients> c{};
-  table.lookup_one(mach, std::numbers::pi - tilt_rad, 0.0, std::span<double>(c.data(), table.n_coefficients()),
-                   aerodb::OutOfRange::kClamp);
-  const double s = table.metadata().ref_area_m2;
-  return s * (c[static_cast<std::size_t>(i_ca)] * std::sin(tilt_rad) + c[static_cast<std::size_t>(i_cn)] * std::cos(tilt_rad)) /
-         tilt_rad;
-}
-
 }  // namespace
 
 void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
@@ -909,6 +1003,16 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
   i_zz[ui] = dyn->inertia_ref_kgm2(kIzz)[i];
   roll_err[ui] = 0.0;
   const double propellant_kg = mass->lox_kg()[i] + mass->rp1_kg()[i];
+  // Drag estimation, engines off and descending with at least 0.05 m/s^2 of modelled drag (from
+  // about 70 km: a navigation-grade accelerometer's bias is ~2.5e-4 m/s^2): first-order filter (2 s)
+  // of the measured specific force over the modelled drag acceleration. Held through the burns.
+  if ((ph == MissionPhase::coast || ph == MissionPhase::aero_descent) && v.dot(up_E) < 0 && t - t_phase[ui] > 2.0) {
+    const double a_model = 0.5 * rho * drag_area_m2(mach) * speed * speed / mass_kg;
+    if (a_model > 0.05) {
+      const double ratio = clamp(est.f_B_mps2.norm() / a_model, 0.5, 2.0);
+      drag_scale[ui] += std::min(h_gnc / 2.0, 1.0) * (ratio - drag_scale[ui]);
+    }
+  }
   // Guidance aims the centre of mass at the point Q above the pad where it is when the leg tips touch
   // the deck upright: h_td = cg_x - tip_x above P.
   const double h_td = cg.x() - veh.landing_legs->tip_x_m + m.landing_burn.aim_height_m;
@@ -956,7 +1060,7 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
     last_predict_t[ui] = t;
     Vec3 impact;
     double tof;
-    if (predict_impact(i, PointState{p, v, mass_kg}, with_entry, impact, tof, m.target.alt_m)) {
+    if (predict_impact(i, PointState{p, v, mass_kg}, with_entry, impact, tof, m.target.alt_m + h_td, nullptr, true)) {
       predicted_impact_E[ui] = impact;
       predicted_tof_s[ui] = tof;
     } else {
@@ -987,7 +1091,9 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
         if (t - t_liftoff[ui] >= asc.vertical_rise_s) enter(MissionPhase::pitch_kick);
       } else if (ph == MissionPhase::pitch_kick) {
         const double k = asc.pitch_kick_rad * std::min(1.0, t_in_phase / asc.pitch_kick_ramp_s);
-        const Vec3 az_E = north_E * std::cos(asc.azimuth_rad) + east_E * std::sin(asc.azimuth_rad);
+        // The kick leans toward the ascent plane's direction here (not the local azimuth: the plane
+        // is what the cross-track loop holds).
+        const Vec3 az_E = unit_or(n_ascent_E.cross(up_E), east_E);
         d_E = up_E * std::cos(k) + az_E * std::sin(k);
         const double gamma = std::acos(clamp(v_hat.dot(up_E), -1.0, 1.0));
         if ((t_in_phase >= asc.pitch_kick_ramp_s && gamma >= asc.pitch_kick_rad) || t_in_phase >= asc.pitch_kick_max_s) {
@@ -1010,6 +1116,23 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
           const Vec3 h_dir = unit_or(horizontal(v_hat), east_E);
           d_E = (h_dir * std::cos(gamma + delta) + up_E * std::sin(gamma + delta)).normalized();
         }
+      }
+      // Cross-track loop: tilt the thrust axis out of its pitch plane so that the velocity turns into
+      // the ascent plane. Without it the gravity turn keeps whatever heading the lateral velocity
+      // has when the kick ends (a few dm/s of it are ~1 deg of heading at 4 deg from the vertical:
+      // tens of km across the track at the drone ship). Second order in the cross-track distance
+      // y: y'' = a_T tilt = -(y' + y / tau_p) / tau_v, critically damped for tau_p = 4 tau_v.
+      if (asc.cross_track_tau_s > 0 && ph != MissionPhase::prelaunch) {
+        double full_now = 0;
+        for (int e = 0; e < n_engines; ++e)
+          if (engines->failed(e)[i] < 0.5) full_now += engines->full_thrust_n(e, i, pres_pa);
+        const double a_thrust = std::max(full_now / mass_kg, 1.0);
+        const double y_m = p.dot(n_ascent_E);
+        const double ydot_mps = v.dot(n_ascent_E);
+        const double tilt = clamp(-(ydot_mps + y_m / asc.cross_track_position_tau_s) / (asc.cross_track_tau_s * a_thrust),
+                                  -asc.cross_track_max_rad, asc.cross_track_max_rad);
+        const Vec3 n_perp = unit_or(n_ascent_E - n_ascent_E.dot(d_E) * d_E, n_ascent_E);
+        d_E = (d_E + n_perp * std::tan(tilt)).normalized();
       }
       // Throttle: dynamic-pressure bucket (gravity turn only) and thrust-acceleration limit.
       double full = 0;
@@ -1092,7 +1215,7 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       rcs_hold = true;
       const bool to_boostback = ph == MissionPhase::flip && m.boostback.enabled;
       if (to_boostback) {
-        update_prediction(false, 2.0);
+        update_prediction(true, 2.0);
         const Vec3 miss = horizontal(p_target_E - predicted_impact_E[ui]);
         d_E = unit_or(miss, unit_or(horizontal(-v), R_EB.col(0)));
       } else {
@@ -1132,7 +1255,7 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
     }
     case MissionPhase::boostback: {
       set_engines(m.boostback.engines, m.boostback.throttle);
-      update_prediction(false, 1.0);
+      update_prediction(true, 1.0);
       const Vec3 aim = p_target_E;
       const Vec3 miss = horizontal(aim - predicted_impact_E[ui]);
       const double miss_m = miss.norm();
@@ -1177,47 +1300,31 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       const LandingBurnConfig& lb = m.landing_burn;
       const double thrust_max = engines->full_thrust_n(lb.engine, i, 101325.0);
       const double flow_max = veh.engines.engine.mass_flow_max_kgps;
-      constexpr double kHandover_m = 8000.0;  // below: the descent guidance (troposphere model)
-      if (height_m > kHandover_m + 500.0) {
-        // ZEM/ZEV to the handover point above the target with zero horizontal velocity there, from the
-        // point-mass prediction (drag from the aero table) of position and velocity at that height.
-        if (t - last_predict_t[ui] >= 1.0) {
-          last_predict_t[ui] = t;
-          Vec3 r_f, v_f;
-          double tof;
-          if (predict_impact(i, PointState{p, v, mass_kg}, false, r_f, tof, m.target.alt_m + kHandover_m, &v_f)) {
-            predicted_impact_E[ui] = r_f;
-            predicted_vel_E[ui] = v_f;
-            predicted_tof_s[ui] = tof;
-          } else {
-            predicted_tof_s[ui] = kNaN;
-          }
+      constexpr double kHandover_m = 10000.0;  // below: the ignition predictor (troposphere model)
+      // Steer the predicted ballistic impact point (rotating Earth, drag from the aero table, no
+      // lateral force) onto the target: ZEM-only guidance a = 3 ZEM / t_go^2 (the optimal constant-
+      // gain law for a zero terminal miss with free terminal velocity; Zarchan, Tactical and
+      // Strategic Missile Guidance, 6th ed., ch. 8), re-predicted every 0.5 s. The terminal
+      // horizontal velocity is left free: a drag-dominated fall is near vertical at the end, and
+      // the landing burn nulls what is left (its divert covers tens of m/s).
+      if (t - last_predict_t[ui] >= 0.5 - 1e-9) {
+        last_predict_t[ui] = t;
+        Vec3 r_f, v_f;
+        double tof;
+        if (predict_impact(i, PointState{p, v, mass_kg}, false, r_f, tof, m.target.alt_m + h_td, &v_f, true)) {
+          predicted_impact_E[ui] = r_f;
+          predicted_vel_E[ui] = v_f;
+          predicted_tof_s[ui] = tof;
+        } else {
+          predicted_tof_s[ui] = kNaN;
         }
-        if (!std::isnan(predicted_tof_s[ui])) {
-          const double t_go = std::max(predicted_tof_s[ui] - (t - last_predict_t[ui]), 5.0);
-          const Vec3 zem = horizontal(p_target_E - predicted_impact_E[ui]);
-          const Vec3 zev = -horizontal(predicted_vel_E[ui]);
-          a_cmd_E = 6.0 * zem / (t_go * t_go) - 2.0 * zev / t_go;
-        }
-      } else {
-        double a_n = 0, a_e = 0, miss_pred = 0, t_ign = 0;
-        std::uint32_t flags = 0;
-        const double pg[3] = {p_PBcm_G.x(), p_PBcm_G.y(), p_PBcm_G.z()};
-        const double vg[3] = {v_G.x(), v_G.y(), v_G.z()};
-        gnc::DescentGuidanceInput din;
-        din.p_PBcm_G_m = {&pg[0], &pg[1], &pg[2]};
-        din.v_EBcm_G_mps = {&vg[0], &vg[1], &vg[2]};
-        din.mass_kg = &mass_kg;
-        din.thrust_max_n = &thrust_max;
-        din.mass_flow_max_kgps = &flow_max;
-        din.n = 1;
-        gnc::DescentGuidanceOutput dout;
-        dout.a_cmd_G_mps2 = {&a_n, &a_e};
-        dout.predicted_miss_m = &miss_pred;
-        dout.time_to_ignition_s = &t_ign;
-        dout.flags = &flags;
-        gnc::descent_guidance(m.descent.guidance, lb.predictor, din, dout);
-        if (std::isfinite(a_n) && std::isfinite(a_e)) a_cmd_E = R_EG * Vec3(a_n, a_e, 0.0);
+      }
+      if (!std::isnan(predicted_tof_s[ui])) {
+        const double t_go = std::max(predicted_tof_s[ui] - (t - last_predict_t[ui]), m.descent.min_tgo_s);
+        const Vec3 zem = horizontal(p_target_E - predicted_impact_E[ui]);
+        a_cmd_E = m.descent.zem_gain * zem / (t_go * t_go);
+      }
+      if (height_m < kHandover_m) {
         // Landing-burn ignition.
         const gnc::IgnitionPrediction ig =
             gnc::predict_ignition_one(lb.predictor, p_PBcm_G, v_G, mass_kg, thrust_max, flow_max);
@@ -1230,17 +1337,34 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
           enter(MissionPhase::landing_burn);
         }
       }
-      // Tilt that gives the wanted lateral force (engine end leaning toward it when the slope is positive).
+      // Tilt to the airflow that gives the wanted lateral force, engine end leaning toward it.
       double tilt = 0;
       Vec3 lean = Vec3::Zero();
       const double a_mag = a_cmd_E.norm();
       lateral_cmd[ui] = a_mag;
       if (qbar > m.descent.qbar_min_pa && a_mag > 1e-6) {
-        const double k = lateral_force_slope_m2(*veh.aero_table, mach, 0.07);
-        if (std::fabs(k) > 1e-6) {
-          tilt = std::min(a_mag * mass_kg / (qbar * std::fabs(k)), m.descent.tilt_max_rad);
-          lean = (k > 0 ? 1.0 : -1.0) * a_cmd_E / a_mag;
+        // Invert the lateral-force curve on its first branch: up to the angle d1 where the force
+        // peaks before changing sign (~4 deg for the default vehicle), the force points to the side
+        // the nose leans to (lift_area < 0: the tilted axial force outweighs the normal force and
+        // the fins' trim force). Beyond the sign change a larger force exists on the engine-lean
+        // side (~2x at 15 deg), but reaching it means swinging through the dead zone; the small
+        // branch keeps the command continuous. The wanted force saturates at the peak.
+        const double need_m2 = a_mag * mass_kg / qbar;
+        const bool fins_out_now = fins_active[ui] != 0;
+        const int d_max = std::min(kLiftTiltDeg, static_cast<int>(m.descent.tilt_max_rad * kRadToDeg));
+        double deg = 0.0, f_prev = 0.0;
+        for (int d = 1; d <= d_max; ++d) {
+          const double f = -lift_area_m2(mach, d, cg.x(), fins_out_now);
+          if (f >= need_m2) {
+            deg = (d - 1) + (need_m2 - f_prev) / std::max(f - f_prev, 1e-9);
+            break;
+          }
+          if (f <= f_prev) break;  // past the peak: hold the peak
+          deg = d;
+          f_prev = f;
         }
+        tilt = deg * std::numbers::pi / 180.0;
+        lean = -a_cmd_E / a_mag;  // engine end away from the wanted force: nose toward it
       }
       const Vec3 lean_h = unit_or(horizontal(lean) - horizontal(lean).dot(v_hat) * v_hat, Vec3::Zero());
       d_E = -unit_or(v_hat * std::cos(tilt) + lean_h * std::sin(tilt), v_hat);
@@ -1265,6 +1389,43 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
           event(i, MissionEvent::engine_cutoff, t, "climbing " + std::to_string(climb) + " m/s above the deck");
       }
       if (cmd.u_thrust_G.allFinite()) d_E = R_EG * cmd.u_thrust_G;
+      // The law plans with thrust alone; flying engine first, tilting the body to the airflow adds
+      // the body's and grid fins' lateral force, which opposes the thrust's lateral component beyond
+      // a few degrees (lift_area_m2) and outweighs it at the dynamic pressure of ignition. Re-solve
+      // the tilt from the retrograde direction so that thrust plus aerodynamic force give the law's
+      // force perpendicular to the velocity: F(th) = T sin th - qbar lift_area(th), on its rising
+      // branch from 0 (the largest F there if the law asks for more).
+      if (cmd.u_thrust_G.allFinite() && qbar > 100.0 && speed > 1.0) {
+        const Vec3 retro = -v_hat;
+        const double thrust_n = thrust_max * (std::isfinite(cmd.throttle) ? cmd.throttle : 1.0);
+        const Vec3 f_perp = thrust_n * (d_E - d_E.dot(retro) * retro);
+        const double need_n = f_perp.norm();
+        if (need_n > 1e-3 * thrust_n) {
+          const bool fins_out_now = fins_active[ui] != 0;
+          auto force = [&](int deg) {
+            return thrust_n * std::sin(deg * std::numbers::pi / 180.0) - qbar * lift_area_m2(mach, deg, cg.x(), fins_out_now);
+          };
+          double deg = 0.0, f_prev = 0.0;
+          bool found = false;
+          for (int d = 1; d <= kLiftTiltDeg; ++d) {
+            const double f = force(d);
+            if (f >= need_n) {
+              deg = (d - 1) + (need_n - f_prev) / std::max(f - f_prev, 1e-9);
+              found = true;
+              break;
+            }
+            if (f < f_prev) {  // past the peak: the most this side gives
+              deg = d - 1;
+              found = true;
+              break;
+            }
+            f_prev = f;
+          }
+          if (!found) deg = kLiftTiltDeg;
+          const double th = deg * std::numbers::pi / 180.0;
+          d_E = retro * std::cos(th) + (f_perp / need_n) * std::sin(th);
+        }
+      }
       rcs_roll = true;
       if (height_m < lb.legs_deploy_altitude_m &&
           std::isnan(rec[ui].event_t_s[static_cast<std::size_t>(MissionEvent::legs_deploy)]))

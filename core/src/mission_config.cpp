@@ -109,6 +109,10 @@ void parse_ascent(TomlReader& reader, const toml::table& t, AscentConfig& a) {
                {"meco_predict_start_s", &a.meco_predict_start_s, 1.0, non_negative, ">= 0 s", "seconds"},
                {"gamma_gain", &a.gamma_gain, 1.0, non_negative, ">= 0", "gain (rad/rad)"},
                {"gamma_max_aoa_deg", &a.gamma_max_aoa_rad, kDegToRad, [](double v) { return v >= 0 && v <= 10; },
+                "in [0, 10] deg", "degrees"},
+               {"cross_track_tau_s", &a.cross_track_tau_s, 1.0, non_negative, ">= 0 s (0: off)", "seconds"},
+               {"cross_track_position_tau_s", &a.cross_track_position_tau_s, 1.0, positive, "> 0 s", "seconds"},
+               {"cross_track_max_deg", &a.cross_track_max_rad, kDegToRad, [](double v) { return v >= 0 && v <= 10; },
                 "in [0, 10] deg", "degrees"}},
               {"gamma_ref_altitude_m", "gamma_ref_deg", "meco_on_predicted_impact"});
   if (const auto on = reader.boolean(t, "ascent", "meco_on_predicted_impact", Need::optional, "true or false"))
@@ -171,9 +175,8 @@ void parse_descent(TomlReader& reader, const toml::table& t, DescentConfig& d) {
                {"qbar_min_pa", &d.qbar_min_pa, 1.0, non_negative, ">= 0 Pa", "Pa"},
                {"ballistic_drag_area_m2", &d.ballistic_drag_area_m2, 1.0, positive, "> 0 m^2", "C_D A in m^2"},
                {"predictor_step_s", &d.predictor_step_s, 1.0, [](double v) { return v > 0 && v <= 5; }, "in (0, 5] s", "seconds"},
-               {"lateral_force_area_m2", &d.guidance.lateral_force_area_m2, 1.0, positive, "> 0 m^2", "m^2"},
-               {"min_tgo_s", &d.guidance.min_tgo_s, 1.0, positive, "> 0 s", "seconds"},
-               {"burn_share_s", &d.guidance.burn_share_s, 1.0, non_negative, ">= 0 s", "seconds"}});
+               {"zem_gain", &d.zem_gain, 1.0, [](double v) { return v >= 0 && v <= 10; }, "in [0, 10]", "gain"},
+               {"min_tgo_s", &d.min_tgo_s, 1.0, positive, "> 0 s", "seconds"}});
 }
 
 void parse_landing(TomlReader& reader, const toml::table& t, LandingBurnConfig& l, int n_engines) {
@@ -353,7 +356,6 @@ MissionConfig parse_mission(const std::string& text, const std::string& file, co
     try {
       gnc::validate(m.landing_burn.guidance, file + ": landing_burn");
       gnc::validate(m.landing_burn.predictor, file + ": landing_burn");
-      gnc::validate(m.descent.guidance, file + ": descent");
       validate_imu_config(m.navigation.imu, file + ": navigation.imu");
       validate_gnss_config(m.navigation.gnss, file + ": navigation");
     } catch (const InputError& e) {

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "common/error.h"
+#include "core/wind.h"
 
 namespace touchdown::core {
 namespace {
@@ -102,14 +103,60 @@ TEST(Mission, NominalTimelineAndLoads) {
   EXPECT_LT(r.max_axial_g, 8.0);
   EXPECT_GT(r.propellant_left_kg, 0.0);
   EXPECT_LT(r.nav_error_at_touchdown_m, 5.0);  // GNSS-aided filter: metres, not tens of metres
-  // On the deck within metres (range cutoff at MECO, entry burn, grid fins, landing burn) and soft
-  // vertically; the last seconds still leave 2 m/s of horizontal speed and 5 deg of tilt (issue 4
-  // note), hence not yet "landed".
-  EXPECT_LT(r.touchdown.miss_m, 10.0);
+  // On the deck within metres (range cutoff at MECO, entry burn aimed at the predicted landing
+  // point, grid fins, landing burn), soft and upright; the last seconds still leave ~1.8 m/s of
+  // horizontal speed (issue 4 note: the landed limit is 1 m/s), hence not yet "landed".
+  EXPECT_LT(r.touchdown.miss_m, 5.0);
   EXPECT_EQ(r.touchdown.tips_on_deck, 4);
-  EXPECT_LT(r.touchdown.v_vertical_mps, 2.5);
-  EXPECT_LT(r.touchdown.v_horizontal_mps, 4.0);
-  EXPECT_LT(r.touchdown.tilt_deg, 7.0);
+  EXPECT_LT(r.touchdown.v_vertical_mps, 1.5);
+  EXPECT_LT(r.touchdown.v_horizontal_mps, 2.5);
+  EXPECT_LT(r.touchdown.tilt_deg, 3.0);
+  // The entry burn ends with the predicted landing point near the target (logged with the event).
+  bool entry_logged = false;
+  for (const std::string& line : r.event_notes) {
+    const auto k = line.find("entry_burn_end");
+    if (k == std::string::npos) continue;
+    const auto m = line.find("predicted miss ");
+    ASSERT_NE(m, std::string::npos) << line;
+    EXPECT_LT(std::stod(line.substr(m + 15)), 100.0) << line;
+    entry_logged = true;
+  }
+  EXPECT_TRUE(entry_logged);
+}
+
+/// Distance [m] of the last trajectory point from the ascent plane (the great circle through the
+/// first point along local east: the drone-ship mission's azimuth is 90 deg).
+double cross_track_at_end_m(const TrajectoryRecorder& tr) {
+  std::size_t ix = 0;
+  for (std::size_t c = 0; c < tr.columns().size(); ++c)
+    if (tr.columns()[c].name == "x_ecef_m") ix = c;
+  const Eigen::Vector3d p0(tr.column(ix)[0], tr.column(ix + 1)[0], tr.column(ix + 2)[0]);
+  const Eigen::Vector3d p1(tr.column(ix).back(), tr.column(ix + 1).back(), tr.column(ix + 2).back());
+  const double lon0 = std::atan2(p0.y(), p0.x());
+  const Eigen::Vector3d east(-std::sin(lon0), std::cos(lon0), 0.0);
+  return p1.dot(p0.cross(east).normalized());
+}
+
+TEST(Mission, CrossTrackLoopHoldsTheAscentPlaneInACrossWind) {
+  // A 20 m/s wind from the north at every altitude, flown to MECO with and without the loop. Without
+  // it the zero-alpha gravity turn weathercocks into the wind and keeps the heading it had when the
+  // kick ended: the stage drifts kilometres off the plane (and the drone ship is 767 km away).
+  MissionConfig m = load_mission(source("data/missions/asds.toml"));
+  m.limits.max_time_s = 150.0;
+  LaneInputs windy;
+  windy.has_wind = true;
+  windy.wind = WindProfile::steady(Eigen::Vector3d(-20.0, 0.0, 0.0));
+  MissionOptions options;
+  options.record_trajectory = {true};
+  MissionBatch with_loop(m, {windy}, options);
+  with_loop.run();
+  m.ascent.cross_track_tau_s = 0.0;
+  MissionBatch without(m, {windy}, options);
+  without.run();
+  const double y_loop = cross_track_at_end_m(*with_loop.trajectory(0));
+  const double y_open = cross_track_at_end_m(*without.trajectory(0));
+  EXPECT_LT(std::fabs(y_loop), 200.0) << "with the loop; without " << y_open;
+  EXPECT_GT(std::fabs(y_open), 3.0 * std::fabs(y_loop) + 1000.0) << "without the loop";
 }
 
 TEST(Mission, OuterEngineFailedAt60sCompletesTheAscentAndEndsWithAStatedOutcome) {

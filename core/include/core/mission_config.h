@@ -21,7 +21,7 @@
 #include <vector>
 
 #include "core/attitude_control.h"
-#include "core/descent_guidance.h"
+#include "core/landing_guidance.h"
 #include "core/gnss_model.h"
 #include "core/imu_model.h"
 #include "core/landing_guidance.h"
@@ -75,6 +75,13 @@ struct AscentConfig {
   std::vector<double> gamma_ref_rad;         ///< [rad] flight-path angle above the horizontal
   double gamma_gain = 1.0;                   ///< [rad/rad]
   double gamma_max_aoa_rad = 0.0524;         ///< [rad] 3 deg
+  /// Cross-track loop (pitch kick and gravity turn): the thrust axis is tilted out of its pitch
+  /// plane by -(y' + y / cross_track_position_tau_s) / (cross_track_tau_s a), at most
+  /// cross_track_max_rad, with y the distance from the ascent plane (the great circle along the
+  /// launch azimuth) and a the full-thrust acceleration. 0 turns it off.
+  double cross_track_tau_s = 5.0;            ///< [s] velocity time constant
+  double cross_track_position_tau_s = 20.0;  ///< [s] position time constant
+  double cross_track_max_rad = 0.0524;       ///< [rad] 3 deg
 };
 
 /// Coast, flip and RCS attitude hold (phase-plane logic with a deadband).
@@ -112,8 +119,11 @@ struct EntryBurnConfig {
 };
 
 /// Aerodynamic descent: grid fins steer the booster toward the target.
+/// Aerodynamic descent (grid fins, engines off): the lateral acceleration 3 ZEM / t_go^2 on the
+/// predicted ballistic impact point (docs/gnc/mission_phases.md), realised as a tilt to the airflow.
 struct DescentConfig {
-  gnc::DescentGuidanceConfig guidance;
+  double zem_gain = 3.0;              ///< [-] N of a = N ZEM / t_go^2 (3: optimal for a free terminal velocity)
+  double min_tgo_s = 4.0;             ///< [s] floor of t_go (bounds the gain near the ground)
   double tilt_max_rad = 0.17;         ///< [rad] largest commanded angle between body axis and airflow
   double qbar_min_pa = 1500.0;        ///< [Pa] below: no lateral steering (fins ineffective)
   double ballistic_drag_area_m2 = 12.0;  ///< [m^2] C_D A of the booster engine-first (impact predictor)
