@@ -181,9 +181,10 @@ struct MissionBatch::Impl {
   /// Drag scale estimated in flight: measured specific force over the predictor's drag model while
   /// the engines are off (corrects the predictions for C_A, density and head-wind errors).
   std::vector<double> drag_scale;
-  std::vector<double> last_miss_m;
   std::vector<double> last_range_past_m;  ///< [m] predicted impact past the target at the last prediction
   std::vector<double> meco_planned_t;     ///< [s] interpolated range-cutoff time
+  std::vector<Vec3> boostback_dir_E;      ///< horizontal thrust direction of the boostback (last solve)
+  std::vector<double> boostback_cut_t;    ///< [s] planned boostback cutoff (last solve)
   std::vector<std::size_t> next_failure;
   std::vector<std::vector<EngineFailure>> failures;
   // Control arrays (size np).
@@ -363,9 +364,10 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   predicted_vel_E.assign(unp, Vec3::Zero());
   predicted_tof_s.assign(unp, kNaN);
   drag_scale.assign(unp, 1.0);
-  last_miss_m.assign(unp, kNaN);
   last_range_past_m.assign(unp, kNaN);
   meco_planned_t.assign(unp, std::numeric_limits<double>::infinity());
+  boostback_dir_E.assign(unp, Vec3::Zero());
+  boostback_cut_t.assign(unp, std::numeric_limits<double>::infinity());
   next_failure.assign(unp, 0);
   failures.resize(unp);
   for (auto* a : {&dir_x, &dir_y, &dir_z, &roll_err, &w_x, &w_y, &w_z, &i_xx, &i_yy, &i_zz, &stiffness, &max_yz, &max_x,
@@ -1233,7 +1235,8 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
         }
         if (m.boostback.enabled) {
           event(i, MissionEvent::boostback_start, t);
-          last_miss_m[ui] = kNaN;
+          last_predict_t[ui] = -1e9;
+          boostback_cut_t[ui] = std::numeric_limits<double>::infinity();
           enter(MissionPhase::boostback);
         } else {
           enter(MissionPhase::coast);
@@ -1255,16 +1258,48 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
     }
     case MissionPhase::boostback: {
       set_engines(m.boostback.engines, m.boostback.throttle);
-      update_prediction(true, 1.0);
-      const Vec3 aim = p_target_E;
-      const Vec3 miss = horizontal(aim - predicted_impact_E[ui]);
+      // Every second: the predicted landing point (coast, entry burn, descent, landing burn), its
+      // sensitivity to a horizontal velocity change (two more predictions, +1 m/s east and north:
+      // the map is far from isotropic, the along-track range moves ~10x more per m/s than the
+      // cross-track), the velocity change that puts it on the target (J^-1 miss) and the cutoff
+      // time that change needs at the present thrust acceleration. Between solves the thrust holds
+      // that direction and the engines cut at the planned time (a second of this burn moves the
+      // landing point by kilometres).
+      if (t - last_predict_t[ui] >= 1.0 - 1e-9) {
+        last_predict_t[ui] = t;
+        Vec3 impact, impact_e, impact_n;
+        double tof = 0, tof_e = 0, tof_n = 0;
+        const Vec3 east_h = unit_or(horizontal(east_E), east_E), north_h = unit_or(horizontal(north_E), north_E);
+        const bool ok = predict_impact(i, PointState{p, v, mass_kg}, true, impact, tof, m.target.alt_m + h_td, nullptr, true) &&
+                        predict_impact(i, PointState{p, v + east_h, mass_kg}, true, impact_e, tof_e, m.target.alt_m + h_td, nullptr, true) &&
+                        predict_impact(i, PointState{p, v + north_h, mass_kg}, true, impact_n, tof_n, m.target.alt_m + h_td, nullptr, true);
+        if (ok) {
+          predicted_impact_E[ui] = impact;
+          const Vec3 miss_E = horizontal(p_target_E - impact);
+          const Vec3 de = horizontal(impact_e - impact), dn = horizontal(impact_n - impact);
+          Eigen::Matrix2d J;
+          J << de.dot(east_h), dn.dot(east_h), de.dot(north_h), dn.dot(north_h);
+          const Eigen::Vector2d b(miss_E.dot(east_h), miss_E.dot(north_h));
+          if (std::fabs(J.determinant()) > 1e-6) {
+            const Eigen::Vector2d dv = J.inverse() * b;  // [m/s] east, north
+            const Vec3 dv_E = dv.x() * east_h + dv.y() * north_h;
+            double thrust = 0;
+            for (int e : m.boostback.engines) thrust += engines->full_thrust_n(e, i, pres_pa) * m.boostback.throttle;
+            boostback_dir_E[ui] = unit_or(dv_E, boostback_dir_E[ui]);
+            boostback_cut_t[ui] = t + dv_E.norm() / std::max(thrust / mass_kg, 1.0);
+          }
+        }
+      }
+      const Vec3 miss = horizontal(p_target_E - predicted_impact_E[ui]);
       const double miss_m = miss.norm();
-      d_E = unit_or(miss, R_EB.col(0));
-      const bool passed = !std::isnan(last_miss_m[ui]) && miss_m > last_miss_m[ui] && miss_m < 20000.0;
-      if (t - last_predict_t[ui] < 1e-9) last_miss_m[ui] = miss_m;
-      if (miss_m < m.boostback.cutoff_miss_m || passed || t_in_phase > m.boostback.max_duration_s) {
+      d_E = unit_or(boostback_dir_E[ui], unit_or(miss, R_EB.col(0)));
+      if (miss_m < m.boostback.cutoff_miss_m || t >= boostback_cut_t[ui] || t_in_phase > m.boostback.max_duration_s) {
         set_engines(kNone, veh.engines.engine.throttle_min);
-        event(i, MissionEvent::boostback_end, t, "predicted miss " + std::to_string(miss_m) + " m");
+        std::ostringstream note;
+        note << "predicted miss " << miss_m << " m at the last solve, " << std::max(boostback_cut_t[ui] - last_predict_t[ui], 0.0)
+             << " s before this cutoff";
+        event(i, MissionEvent::boostback_end, t, note.str());
+        last_predict_t[ui] = -1e9;
         enter(MissionPhase::coast);
       }
       break;

@@ -159,6 +159,22 @@ TEST(Mission, CrossTrackLoopHoldsTheAscentPlaneInACrossWind) {
   EXPECT_GT(std::fabs(y_open), 3.0 * std::fabs(y_loop) + 1000.0) << "without the loop";
 }
 
+TEST(Mission, ReturnToLaunchSiteBoostsBackAndComesDownNearTheLandingZone) {
+  // The boostback solves for the velocity change that puts the predicted landing point on LZ-1
+  // (with the sensitivity of the landing point to it) and cuts at the time that change needs; the
+  // entry burn and the descent trim. It came down 10 km short when it steered along the miss.
+  const MissionConfig m = load_mission(source("data/missions/rtls.toml"));
+  MissionBatch batch(m, {LaneInputs{}});
+  batch.run();
+  const MissionRecord& r = batch.record(0);
+  const double bb0 = event_time(r, MissionEvent::boostback_start), bb1 = event_time(r, MissionEvent::boostback_end);
+  ASSERT_TRUE(std::isfinite(bb0) && std::isfinite(bb1)) << to_string(r.outcome) << ": " << r.reason;
+  EXPECT_GT(bb1, bb0 + 10.0);  // a real burn, not an immediate cutoff
+  EXPECT_LT(bb1 - bb0, m.boostback.max_duration_s);  // cut by the solve, not by the time limit
+  ASSERT_TRUE(r.touched_down) << to_string(r.outcome) << ": " << r.reason;
+  EXPECT_LT(r.touchdown.miss_m, 1500.0);
+}
+
 TEST(Mission, OuterEngineFailedAt60sCompletesTheAscentAndEndsWithAStatedOutcome) {
   MissionConfig m = load_mission(source("data/missions/asds.toml"));
   m.failures.push_back({3, 60.0});
