@@ -103,14 +103,16 @@ TEST(Mission, NominalTimelineAndLoads) {
   EXPECT_LT(r.max_axial_g, 8.0);
   EXPECT_GT(r.propellant_left_kg, 0.0);
   EXPECT_LT(r.nav_error_at_touchdown_m, 5.0);  // GNSS-aided filter: metres, not tens of metres
-  // On the deck within metres (range cutoff at MECO, entry burn aimed at the predicted landing
-  // point, grid fins, landing burn), soft and upright; the last seconds still leave ~1.8 m/s of
-  // horizontal speed (issue 4 note: the landed limit is 1 m/s), hence not yet "landed".
+  // Landed: on the deck within metres (range cutoff at MECO, entry burn aimed at the predicted
+  // landing point, grid fins, landing burn), soft and upright (about 3 m, 0.7 m/s vertical,
+  // 0.5 m/s horizontal, 2.3 deg). The last seconds are sensitive to the lateral law's lead
+  // (docs/gnc/mission_phases.md), hence the margins below the outcome's own limits.
+  EXPECT_EQ(r.outcome, Outcome::landed) << r.reason;
   EXPECT_LT(r.touchdown.miss_m, 5.0);
   EXPECT_EQ(r.touchdown.tips_on_deck, 4);
   EXPECT_LT(r.touchdown.v_vertical_mps, 1.5);
-  EXPECT_LT(r.touchdown.v_horizontal_mps, 2.5);
-  EXPECT_LT(r.touchdown.tilt_deg, 3.0);
+  EXPECT_LT(r.touchdown.v_horizontal_mps, 1.0);
+  EXPECT_LT(r.touchdown.tilt_deg, 4.0);
   // The entry burn ends with the predicted landing point near the target (logged with the event).
   bool entry_logged = false;
   for (const std::string& line : r.event_notes) {
