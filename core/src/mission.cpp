@@ -183,6 +183,8 @@ struct MissionBatch::Impl {
   std::vector<double> drag_scale;
   std::vector<double> last_range_past_m;  ///< [m] predicted impact past the target at the last prediction
   std::vector<double> meco_planned_t;     ///< [s] interpolated range-cutoff time
+  /// Wind profile the GNC's predictor assumes for each lane (null: calm; DescentConfig::wind_forecast).
+  std::vector<const WindProfile*> forecast_wind;
   std::vector<Vec3> boostback_dir_E;      ///< horizontal thrust direction of the boostback (last solve)
   std::vector<double> boostback_cut_t;    ///< [s] planned boostback cutoff (last solve)
   std::vector<std::size_t> next_failure;
@@ -367,6 +369,7 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   last_range_past_m.assign(unp, kNaN);
   meco_planned_t.assign(unp, std::numeric_limits<double>::infinity());
   boostback_dir_E.assign(unp, Vec3::Zero());
+  forecast_wind.assign(unp, nullptr);
   boostback_cut_t.assign(unp, std::numeric_limits<double>::infinity());
   next_failure.assign(unp, 0);
   failures.resize(unp);
@@ -417,6 +420,7 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
     dyn->cn_scale()[i] = li.cn_scale;
     dyn->density_scale()[i] = li.density_scale;
     if (li.has_wind) dyn->set_lane_wind(i, li.wind);
+    forecast_wind[ui] = !m.descent.wind_forecast ? nullptr : li.has_wind ? &li.wind : &m.environment.wind;
     p_deck_E[ui] = p_target_E + R_EG * Vec3(li.target_offset_north_m, li.target_offset_east_m, 0.0);
     failures[ui] = m.failures;
     failures[ui].insert(failures[ui].end(), li.failures.begin(), li.failures.end());
@@ -593,16 +597,23 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
   const double landing_flow = lb.predictor.throttle_nominal * ec.mass_flow_max_kgps;
   bool landing = false;
   const double k_drag = drag_scale[static_cast<std::size_t>(i)];
+  const WindProfile* wind = forecast_wind[static_cast<std::size_t>(i)];
   auto accel = [&](const Vec3& p, const Vec3& v, double mass_kg, bool burn, double& alt) {
     double sl, cl, so, co;
     fast_geodetic(ellipsoid, p.x(), p.y(), p.z(), sl, cl, so, co, alt);
+    Vec3 v_air = v;
+    if (wind) {
+      const Vec3 w_N = wind->at(alt);
+      v_air -= Vec3(-sl * co, -sl * so, cl) * w_N.x() + Vec3(-so, co, 0.0) * w_N.y() - Vec3(cl * co, cl * so, sl) * w_N.z();
+    }
     double temp_k, pres_pa, rho, a_sound;
     us76_table().view().eval(std::clamp(alt, kUs76MinAltitude_m, kUs76MaxAltitude_m), temp_k, pres_pa, rho, a_sound);
     if (m.environment.atmosphere == AtmosphereChoice::vacuum) rho = 0.0;
     const double speed = v.norm();
     Vec3 a = gravitation_E(dyn->model().gravity, p);
     a += Vec3(2.0 * omega * v.y() + omega * omega * p.x(), -2.0 * omega * v.x() + omega * omega * p.y(), 0.0);
-    a -= 0.5 * rho * k_drag * drag_area_m2(speed / a_sound) * speed / mass_kg * v;
+    const double airspeed = v_air.norm();
+    a -= 0.5 * rho * k_drag * drag_area_m2(airspeed / a_sound) * airspeed / mass_kg * v_air;
     if (burn && speed > 1.0) a -= entry_thrust / mass_kg * v / speed;
     if (landing && speed > 1e-3) a -= landing_thrust / mass_kg * v / speed;
     return a;
@@ -1009,7 +1020,12 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
   // about 70 km: a navigation-grade accelerometer's bias is ~2.5e-4 m/s^2): first-order filter (2 s)
   // of the measured specific force over the modelled drag acceleration. Held through the burns.
   if ((ph == MissionPhase::coast || ph == MissionPhase::aero_descent) && v.dot(up_E) < 0 && t - t_phase[ui] > 2.0) {
-    const double a_model = 0.5 * rho * drag_area_m2(mach) * speed * speed / mass_kg;
+    double airspeed = speed;
+    if (const WindProfile* w = forecast_wind[ui]) {
+      const Vec3 w_N = w->at(alt);
+      airspeed = (v - (north_E * w_N.x() + east_E * w_N.y() - up_E * w_N.z())).norm();
+    }
+    const double a_model = 0.5 * rho * drag_area_m2(airspeed / a_sound) * airspeed * airspeed / mass_kg;
     if (a_model > 0.05) {
       const double ratio = clamp(est.f_B_mps2.norm() / a_model, 0.5, 2.0);
       drag_scale[ui] += std::min(h_gnc / 2.0, 1.0) * (ratio - drag_scale[ui]);

@@ -124,6 +124,10 @@ struct EntryBurnConfig {
 struct DescentConfig {
   double zem_gain = 3.0;              ///< [-] N of a = N ZEM / t_go^2 (3: optimal for a free terminal velocity)
   double min_tgo_s = 4.0;             ///< [s] floor of t_go (bounds the gain near the ground)
+  /// The predictor and the drag estimate use the flight's wind profile as a day-of-launch forecast
+  /// (a sounding uploaded before launch, as recovery operations do; the forecast error is not
+  /// modelled: the GNC knows the profile the run flies). false: the GNC assumes calm air.
+  bool wind_forecast = false;
   double tilt_max_rad = 0.17;         ///< [rad] largest commanded angle between body axis and airflow
   double qbar_min_pa = 1500.0;        ///< [Pa] below: no lateral steering (fins ineffective)
   double ballistic_drag_area_m2 = 12.0;  ///< [m^2] C_D A of the booster engine-first (impact predictor)
