@@ -264,7 +264,8 @@ struct MissionBatch::Impl {
   /// planned by the ignition predictor needs all of it; thrust against the velocity, a gravity-turn
   /// descent) and the prediction ends where it stops or reaches `stop_alt_m`.
   bool predict_impact(int i, const PointState& s0, bool with_entry_burn, Vec3& impact_E, double& tof_s,
-                      double stop_alt_m, Vec3* v_end_E = nullptr, bool with_landing_burn = false) const;
+                      double stop_alt_m, Vec3* v_end_E = nullptr, bool with_landing_burn = false,
+                      double lit_throttle = -1.0) const;
 };
 
 MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> lanes, MissionOptions opts)
@@ -577,7 +578,8 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h) {
 }
 
 bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_entry_burn, Vec3& impact_E,
-                                        double& tof_s, double stop_alt_m, Vec3* v_end_E, bool with_landing_burn) const {
+                                        double& tof_s, double stop_alt_m, Vec3* v_end_E, bool with_landing_burn,
+                                        double lit_throttle) const {
   // Point mass over the rotating Earth: gravity, Coriolis and centrifugal terms, drag C_D A (engine
   // first) with US76 density, and optionally the planned entry burn (retrograde, full thrust of its
   // engines) between its start altitude and end speed. Fixed-step midpoint rule.
@@ -592,10 +594,12 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
   double burn_t = 0;
   // Landing burn: the landing engine at the predictor's planned throttle (sea-level thrust).
   const LandingBurnConfig& lb = m.landing_burn;
+  // (lit_throttle >= 0: already burning at that throttle.)
+  const double landing_throttle = lit_throttle >= 0.0 ? lit_throttle : lb.predictor.throttle_nominal;
   const double landing_thrust =
-      with_landing_burn ? lb.predictor.throttle_nominal * engines->full_thrust_n(lb.engine, i, 101325.0) : 0.0;
-  const double landing_flow = lb.predictor.throttle_nominal * ec.mass_flow_max_kgps;
-  bool landing = false;
+      with_landing_burn ? landing_throttle * engines->full_thrust_n(lb.engine, i, 101325.0) : 0.0;
+  const double landing_flow = landing_throttle * ec.mass_flow_max_kgps;
+  bool landing = with_landing_burn && lit_throttle >= 0.0;
   const double k_drag = drag_scale[static_cast<std::size_t>(i)];
   const WindProfile* wind = forecast_wind[static_cast<std::size_t>(i)];
   auto accel = [&](const Vec3& p, const Vec3& v, double mass_kg, bool burn, double& alt) {
@@ -1431,6 +1435,28 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       const gnc::LandingCommand cmd =
           gnc::landing_guidance_one(lb.guidance, p_PBcm_G + lead_s * v_G, v_G, a_ext_G, mass_kg, thrust_max);
       set_engines({lb.engine}, std::isfinite(cmd.throttle) ? cmd.throttle : 1.0);
+      // Upper part of the burn (above gravity_turn_height_m): thrust against the velocity, tilted
+      // to move the predicted stop point (the predictor flying this burn at the present throttle)
+      // onto the target; the vertical plan keeps the throttle. The gravity turn nulls the
+      // horizontal velocity with the vertical, as the descent's aim assumed, instead of asking the
+      // ZEM/ZEV law for a divert at 30 kPa that the attitude loop cannot hold.
+      const bool gravity_turn =
+          lb.gravity_turn_height_m > 0.0 && height_m > lb.gravity_turn_height_m && std::isfinite(cmd.throttle) && speed > 1.0;
+      if (gravity_turn) {
+        if (t - last_predict_t[ui] >= 0.5 - 1e-9) {
+          last_predict_t[ui] = t;
+          Vec3 r_f;
+          double tof;
+          if (predict_impact(i, PointState{p, v, mass_kg}, false, r_f, tof, m.target.alt_m + h_td, nullptr, true, cmd.throttle))
+            predicted_impact_E[ui] = r_f;
+        }
+        const Vec3 miss = horizontal(p_target_E - predicted_impact_E[ui]);
+        const double range = std::max(horizontal(predicted_impact_E[ui] - p).norm(), 200.0);
+        Vec3 steer = lb.gravity_turn_steer_gain * miss / range;
+        const double smax = std::tan(lb.gravity_turn_steer_max_rad);
+        if (steer.norm() > smax) steer *= smax / steer.norm();
+        d_E = unit_or(-v_hat + steer, -v_hat);
+      }
       // The booster cannot hover: if it has stopped and climbs just above the deck, the engine is cut
       // and it drops (a hard landing is the honest outcome; burning on would run the tanks dry).
       const double climb = v_G.dot(Vec3(0, 0, -1));
@@ -1439,7 +1465,7 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
         if (std::isnan(rec[ui].event_t_s[static_cast<std::size_t>(MissionEvent::engine_cutoff)]))
           event(i, MissionEvent::engine_cutoff, t, "climbing " + std::to_string(climb) + " m/s above the deck");
       }
-      if (cmd.u_thrust_G.allFinite()) d_E = R_EG * cmd.u_thrust_G;
+      if (cmd.u_thrust_G.allFinite() && !gravity_turn) d_E = R_EG * cmd.u_thrust_G;
       // The law plans with thrust alone; flying engine first, tilting the body to the airflow adds
       // the body's and grid fins' lateral force, which opposes the thrust's lateral component beyond
       // a few degrees (lift_area_m2) and outweighs it at the dynamic pressure of ignition. Re-solve

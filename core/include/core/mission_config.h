@@ -141,6 +141,12 @@ struct LandingBurnConfig {
   gnc::IgnitionPredictorConfig predictor;
   double ignition_lead_s = 0.6;       ///< [s] command ignition this long before the predicted point (start-up transient)
   double legs_deploy_altitude_m = 300.0;  ///< [m] above the deck
+  /// Above this height the burn flies a steered gravity turn (thrust against the velocity, tilted
+  /// toward the predicted stop point's miss) and hands over to the ZEM/ZEV law below; 0: the law
+  /// from ignition.
+  double gravity_turn_height_m = 0.0;
+  double gravity_turn_steer_gain = 4.0;       ///< [-] tilt per (predicted miss / range to the stop point)
+  double gravity_turn_steer_max_rad = 0.087;  ///< [rad] 5 deg
   /// [m] the law aims the leg tips this high above the deck (its plan reaches the touchdown speed
   /// there, leaving the throttle actuator's lag and rate limit a margin in the last metres).
   double aim_height_m = 0.0;
