@@ -104,8 +104,8 @@ TEST(Mission, NominalTimelineAndLoads) {
   EXPECT_GT(r.propellant_left_kg, 0.0);
   EXPECT_LT(r.nav_error_at_touchdown_m, 5.0);  // GNSS-aided filter: metres, not tens of metres
   // Landed: on the deck within metres (range cutoff at MECO, entry burn aimed at the predicted
-  // landing point, grid fins, landing burn), soft and upright (about 3 m, 0.7 m/s vertical,
-  // 0.5 m/s horizontal, 2.3 deg). The last seconds are sensitive to the lateral law's lead
+  // landing point, grid fins, landing burn), soft and upright (about 0.3 m, 0.9 m/s vertical,
+  // 0.1 m/s horizontal, 0.5 deg). The last seconds are sensitive to the lateral law's lead
   // (docs/gnc/mission_phases.md), hence the margins below the outcome's own limits.
   EXPECT_EQ(r.outcome, Outcome::landed) << r.reason;
   EXPECT_LT(r.touchdown.miss_m, 5.0);
