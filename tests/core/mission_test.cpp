@@ -104,15 +104,18 @@ TEST(Mission, NominalTimelineAndLoads) {
   EXPECT_GT(r.propellant_left_kg, 0.0);
   EXPECT_LT(r.nav_error_at_touchdown_m, 5.0);  // GNSS-aided filter: metres, not tens of metres
   // Landed: on the deck within metres (range cutoff at MECO, entry burn aimed at the predicted
-  // landing point, grid fins, landing burn), soft and upright (about 0.3 m, 0.9 m/s vertical,
-  // 0.1 m/s horizontal, 0.5 deg). The last seconds are sensitive to the lateral law's lead
-  // (docs/gnc/mission_phases.md), hence the margins below the outcome's own limits.
+  // landing point, grid fins, landing burn), soft and upright (about 0.1 m, 0.9 m/s vertical,
+  // 0.2 m/s horizontal, 0.6 deg, 1 deg/s). The last seconds are sensitive to the landing law's
+  // settings (docs/gnc/mission_phases.md).
+  // Issue 4's targets for the nominal flight: miss <= 2 m, vertical <= 1.5 m/s, horizontal
+  // <= 0.5 m/s, tilt <= 2 deg, rate <= 2 deg/s.
   EXPECT_EQ(r.outcome, Outcome::landed) << r.reason;
-  EXPECT_LT(r.touchdown.miss_m, 5.0);
+  EXPECT_LE(r.touchdown.miss_m, 2.0);
   EXPECT_EQ(r.touchdown.tips_on_deck, 4);
-  EXPECT_LT(r.touchdown.v_vertical_mps, 1.5);
-  EXPECT_LT(r.touchdown.v_horizontal_mps, 1.0);
-  EXPECT_LT(r.touchdown.tilt_deg, 4.0);
+  EXPECT_LE(r.touchdown.v_vertical_mps, 1.5);
+  EXPECT_LE(r.touchdown.v_horizontal_mps, 0.5);
+  EXPECT_LE(r.touchdown.tilt_deg, 2.0);
+  EXPECT_LE(r.touchdown.rate_dps, 2.0);
   // The entry burn ends with the predicted landing point near the target (logged with the event).
   bool entry_logged = false;
   for (const std::string& line : r.event_notes) {
