@@ -164,10 +164,11 @@ TEST(Mission, CrossTrackLoopHoldsTheAscentPlaneInACrossWind) {
   EXPECT_GT(std::fabs(y_open), 3.0 * std::fabs(y_loop) + 1000.0) << "without the loop";
 }
 
-TEST(Mission, ReturnToLaunchSiteBoostsBackAndComesDownNearTheLandingZone) {
+TEST(Mission, ReturnToLaunchSiteBoostsBackAndLandsOnTheLandingZone) {
   // The boostback solves for the velocity change that puts the predicted landing point on LZ-1
   // (with the sensitivity of the landing point to it) and cuts at the time that change needs; the
   // entry burn and the descent trim. It came down 10 km short when it steered along the miss.
+  // Landed within issue 4's nominal targets (about 0.5 m, 0.8 / 0.1 m/s, 0.8 deg, 0.3 deg/s).
   const MissionConfig m = load_mission(source("data/missions/rtls.toml"));
   MissionBatch batch(m, {LaneInputs{}});
   batch.run();
@@ -177,7 +178,14 @@ TEST(Mission, ReturnToLaunchSiteBoostsBackAndComesDownNearTheLandingZone) {
   EXPECT_GT(bb1, bb0 + 10.0);  // a real burn, not an immediate cutoff
   EXPECT_LT(bb1 - bb0, m.boostback.max_duration_s);  // cut by the solve, not by the time limit
   ASSERT_TRUE(r.touched_down) << to_string(r.outcome) << ": " << r.reason;
-  EXPECT_LT(r.touchdown.miss_m, 1500.0);
+  EXPECT_EQ(r.outcome, Outcome::landed) << r.reason;
+  EXPECT_LE(r.touchdown.miss_m, 2.0);
+  EXPECT_LE(r.touchdown.v_vertical_mps, 1.5);
+  EXPECT_LE(r.touchdown.v_horizontal_mps, 0.5);
+  EXPECT_LE(r.touchdown.tilt_deg, 2.0);
+  EXPECT_LE(r.touchdown.rate_dps, 2.0);
+  EXPECT_GT(r.propellant_left_kg, 0.0);
+  EXPECT_LT(r.nav_error_at_touchdown_m, 5.0);
 }
 
 TEST(Mission, OuterEngineFailedAt60sCompletesTheAscentAndEndsWithAStatedOutcome) {
