@@ -185,6 +185,8 @@ struct MissionBatch::Impl {
   std::vector<double> meco_planned_t;     ///< [s] interpolated range-cutoff time
   /// Wind profile the GNC's predictor assumes for each lane (null: calm; DescentConfig::wind_forecast).
   std::vector<const WindProfile*> forecast_wind;
+  /// Non-gravitational, non-thrust acceleration sensed in the landing burn (G axes, filtered).
+  std::vector<Vec3> a_ext_sensed_G;
   std::vector<Vec3> boostback_dir_E;      ///< horizontal thrust direction of the boostback (last solve)
   std::vector<double> boostback_cut_t;    ///< [s] planned boostback cutoff (last solve)
   std::vector<std::size_t> next_failure;
@@ -370,6 +372,7 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   last_range_past_m.assign(unp, kNaN);
   meco_planned_t.assign(unp, std::numeric_limits<double>::infinity());
   boostback_dir_E.assign(unp, Vec3::Zero());
+  a_ext_sensed_G.assign(unp, Vec3(kNaN, kNaN, kNaN));
   forecast_wind.assign(unp, nullptr);
   boostback_cut_t.assign(unp, std::numeric_limits<double>::infinity());
   next_failure.assign(unp, 0);
@@ -1428,7 +1431,25 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
     case MissionPhase::landing_burn: {
       const LandingBurnConfig& lb = m.landing_burn;
       const double thrust_max = engines->full_thrust_n(lb.engine, i, pres_pa);
-      const Vec3 a_ext_G = -0.5 * rho * m.descent.ballistic_drag_area_m2 * speed / mass_kg * v_G;
+      // Aerodynamic acceleration for the law's plan: sensed, as the navigation's specific force minus
+      // the thrust acceleration of the engines' model at their gimbal angles, filtered with 0.5 s
+      // (a disturbance estimate: it carries the cross-wind force on the 41 m body, which the drag
+      // model along the Earth-relative velocity does not); the drag model until the first sample.
+      Vec3 a_ext_G = -0.5 * rho * m.descent.ballistic_drag_area_m2 * speed / mass_kg * v_G;
+      if (m.landing_burn.sensed_disturbance) {
+        Vec3 thrust_B = Vec3::Zero();
+        for (int e = 0; e < n_engines; ++e) {
+          const double te = engines->thrust_n(e, i, pres_pa);
+          if (te <= 0.0) continue;
+          const double th = engines->gimbal_pitch_rad(e)[i], ps = engines->gimbal_yaw_rad(e)[i];
+          thrust_B += te * Vec3(std::cos(th) * std::cos(ps), -std::cos(th) * std::sin(ps), std::sin(th));
+        }
+        const Vec3 sensed_G = R_EG.transpose() * (R_EB * (est.f_B_mps2 - thrust_B / mass_kg));
+        Vec3& filt = a_ext_sensed_G[ui];
+        if (!filt.allFinite()) filt = a_ext_G;
+        filt += std::min(h_gnc / 0.5, 1.0) * (sensed_G - filt);
+        if (t_in_phase > 2.0) a_ext_G = filt;  // after the engine's start-up transient
+      }
       // The throttle acts through a lag and a rate limit: plan from where the vehicle will be when
       // the command has taken effect (position advanced by the lag at the present velocity).
       const double lead_s = veh.engines.engine.throttle_time_constant_s + 0.5 * h_gnc;
@@ -1563,16 +1584,28 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
   dir_z[ui] = d_B.z();
   max_yz[ui] = rcs_hold ? 0.0 : auth_yz;
   max_x[ui] = rcs_hold ? 0.0 : auth_x;
-  // Aerodynamic feedforward (the GNC does not know the wind: Earth-relative velocity).
+  // Aerodynamic feedforward and stiffness on the air-relative velocity the GNC believes: Earth-
+  // relative, or relative to the wind forecast after MECO (descent.wind_forecast). The forecast
+  // matters most in the last seconds: at 20 m/s of descent an 8 m/s surface wind is a 20 deg
+  // crossflow on the 41 m body.
   {
-    const Vec3 m_aero = rcs_hold ? Vec3::Zero() : body_aero_moment_B_nm(*veh.aero_table, mach, R_BE * v, qbar, cg);
+    Vec3 v_air = v;
+    if (forecast_wind[ui] && ph >= MissionPhase::meco_coast) {
+      const Vec3 w_N = forecast_wind[ui]->at(alt);
+      v_air -= north_E * w_N.x() + east_E * w_N.y() - up_E * w_N.z();
+    }
+    const double airspeed = v_air.norm();
+    const double qbar_air = 0.5 * rho * airspeed * airspeed;
+    const double mach_air = airspeed / a_sound;
+    const Vec3 m_aero =
+        rcs_hold ? Vec3::Zero() : body_aero_moment_B_nm(*veh.aero_table, mach_air, R_BE * v_air, qbar_air, cg);
     ff_x[ui] = 0.0;
     ff_y[ui] = -m_aero.y();
     ff_z[ui] = -m_aero.z();
+    const double alpha_t = std::acos(clamp((R_BE * unit_or(v_air, v_hat)).x(), -1.0, 1.0));
+    stiffness[ui] = qbar_air > 100.0 ? std::max(0.0, aero_stiffness_nmprad(*veh.aero_table, mach_air, alpha_t, qbar_air, cg.x()))
+                                     : 0.0;
   }
-  // Total angle of attack from the Earth-relative velocity (the GNC does not know the wind).
-  const double alpha_t = std::acos(clamp((R_BE * v_hat).x(), -1.0, 1.0));
-  stiffness[ui] = qbar > 100.0 ? std::max(0.0, aero_stiffness_nmprad(*veh.aero_table, mach, alpha_t, qbar, cg.x())) : 0.0;
   if (rcs_hold) {
     rcs_phase_plane(i, d_B, false, w_B);
   } else if (rcs_roll || auth_x <= 0.0) {

@@ -206,7 +206,10 @@ void parse_landing(TomlReader& reader, const toml::table& t, LandingBurnConfig& 
                {"glide_slope_deg", &g.glide_slope_rad, kDegToRad, [](double v) { return v >= 0 && v < 90; }, "in [0, 90) deg", "degrees"},
                {"touchdown_speed_mps", &g.touchdown_speed_mps, 1.0, positive, "> 0 m/s", "m/s"},
                {"lateral_lead_s", &g.lateral_lead_s, 1.0, non_negative, ">= 0 s", "seconds"},
-               {"lateral_min_tgo_s", &g.lateral_min_tgo_s, 1.0, positive, "> 0 s", "seconds"}});
+               {"lateral_min_tgo_s", &g.lateral_min_tgo_s, 1.0, positive, "> 0 s", "seconds"}},
+              {"sensed_disturbance"});
+  if (const auto on = reader.boolean(t, "landing_burn", "sensed_disturbance", Need::optional, "true or false"))
+    l.sensed_disturbance = *on;
   l.engine = static_cast<int>(engine) - 1;
   p.tilt_max_rad = g.tilt_max_rad;
   p.lateral_lead_s = g.lateral_lead_s;

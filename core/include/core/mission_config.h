@@ -145,6 +145,9 @@ struct LandingBurnConfig {
   /// toward the predicted stop point's miss) and hands over to the ZEM/ZEV law below; 0: the law
   /// from ignition.
   double gravity_turn_height_m = 0.0;
+  /// The law's aerodynamic-acceleration input is sensed (specific force minus modelled thrust,
+  /// filtered) instead of the drag model along the Earth-relative velocity.
+  bool sensed_disturbance = false;
   double gravity_turn_steer_gain = 4.0;       ///< [-] tilt per (predicted miss / range to the stop point)
   double gravity_turn_steer_max_rad = 0.087;  ///< [rad] 5 deg
   /// [m] the law aims the leg tips this high above the deck (its plan reaches the touchdown speed
