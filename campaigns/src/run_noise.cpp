@@ -21,18 +21,37 @@ thread_local std::array<BlockMemo, kSlots> t_memo;
 
 }  // namespace
 
-double RunNormalSource::standard_normal(std::uint64_t /*lane*/, std::uint64_t stream, std::uint64_t counter) const {
-  const std::uint64_t block = counter / 3;
-  BlockMemo& m = t_memo[stream % kSlots];
-  if (!(m.valid && m.block == block && m.stream == stream && m.run == i_run_ && m.seed == master_seed_)) {
-    // Random123 inline here (not through philox4x64_10) so the block is computed without a call.
-    const r123::Philox4x64_R<10> philox;
-    const r123::Philox4x64_R<10>::ctr_type c = {{i_run_, block, kSensorDomainTag, 0}};
-    const r123::Philox4x64_R<10>::key_type k = {{master_seed_, stream}};
-    const auto r = philox(c, k);
-    m = {master_seed_, i_run_, stream, block, true, {r.v[0], r.v[1], r.v[2], r.v[3]}};
+std::array<std::uint64_t, 4> RunNormalSource::block(std::uint64_t stream, std::uint64_t i_block) const {
+  // Random123 inline here (not through philox4x64_10) so the block is computed without a call.
+  const r123::Philox4x64_R<10> philox;
+  const r123::Philox4x64_R<10>::ctr_type c = {{i_run_, i_block, kSensorDomainTag, 0}};
+  const r123::Philox4x64_R<10>::key_type k = {{master_seed_, stream}};
+  const auto r = philox(c, k);
+  return {r.v[0], r.v[1], r.v[2], r.v[3]};
+}
+
+void RunNormalSource::standard_normals(std::uint64_t /*lane*/, std::uint64_t stream, std::uint64_t counter0, int n,
+                                       double* out) const {
+  // One Philox block per three consecutive counters, computed once; no memo look-up.
+  std::uint64_t counter = counter0;
+  std::uint64_t b = counter / 3;
+  std::array<std::uint64_t, 4> words = block(stream, b);
+  for (int i = 0; i < n; ++i, ++counter) {
+    if (counter / 3 != b) {
+      b = counter / 3;
+      words = block(stream, b);
+    }
+    out[i] = standard_normal_quantile(u01_open_53(words[counter - 3 * b]));
   }
-  return standard_normal_quantile(u01_open_53(m.words[counter - 3 * block]));
+}
+
+double RunNormalSource::standard_normal(std::uint64_t /*lane*/, std::uint64_t stream, std::uint64_t counter) const {
+  const std::uint64_t i_block = counter / 3;
+  BlockMemo& m = t_memo[stream % kSlots];
+  if (!(m.valid && m.block == i_block && m.stream == stream && m.run == i_run_ && m.seed == master_seed_)) {
+    m = {master_seed_, i_run_, stream, i_block, true, block(stream, i_block)};
+  }
+  return standard_normal_quantile(u01_open_53(m.words[counter - 3 * i_block]));
 }
 
 }  // namespace touchdown::campaigns

@@ -73,9 +73,9 @@ GnssReceiver::GnssReceiver(const GnssConfig& config, const EarthModel& earth, co
   const double drive = std::sqrt(1.0 - gm_phi_ * gm_phi_);
   const Vec3 gm_sigma_N_m(config.gm_sigma_north_east_m, config.gm_sigma_north_east_m, config.gm_sigma_down_m);
   gm_drive_N_m_ = drive * gm_sigma_N_m;
-  for (int i = 0; i < 3; ++i) {
-    gm_error_N_m_(i) = gm_sigma_N_m(i) * noise_->standard_normal(lane_, stream_base_ + 2, static_cast<std::uint64_t>(i));
-  }
+  double n_gm[3];
+  noise_->standard_normals(lane_, stream_base_ + 2, 0, 3, n_gm);
+  for (int i = 0; i < 3; ++i) gm_error_N_m_(i) = gm_sigma_N_m(i) * n_gm[i];
 }
 
 bool GnssReceiver::in_dropout(double t_s) const {
@@ -91,10 +91,9 @@ void GnssReceiver::observe(double t_s, const Vec3& p_EBcm_E_m, const Vec3& v_EBc
   const std::uint64_t k = k_++;
   // The slowly varying error evolves at every epoch, also in a dropout.
   const Vec3 gm_N_m = gm_error_N_m_;
-  for (int i = 0; i < 3; ++i) {
-    const auto c = 3 * (k + 1) + static_cast<std::uint64_t>(i);
-    gm_error_N_m_(i) = gm_phi_ * gm_error_N_m_(i) + gm_drive_N_m_(i) * noise_->standard_normal(lane_, stream_base_ + 2, c);
-  }
+  double n_gm[3];
+  noise_->standard_normals(lane_, stream_base_ + 2, 3 * (k + 1), 3, n_gm);
+  for (int i = 0; i < 3; ++i) gm_error_N_m_(i) = gm_phi_ * gm_error_N_m_(i) + gm_drive_N_m_(i) * n_gm[i];
   if (in_dropout(t_s)) {
     ++dropped_;
     return;
@@ -103,11 +102,13 @@ void GnssReceiver::observe(double t_s, const Vec3& p_EBcm_E_m, const Vec3& v_EBc
   const Geodetic geo = geodetic_from_ecef(earth_, p_EBcm_E_m);
   const Mat3 R_EN_at_fix = R_EN(earth_, geo.lat_rad, geo.lon_rad);
   const Vec3 sigma_N_m(config_.sigma_north_east_m, config_.sigma_north_east_m, config_.sigma_down_m);
+  double n_p[3], n_v[3];
+  noise_->standard_normals(lane_, stream_base_ + 0, 3 * k, 3, n_p);
+  noise_->standard_normals(lane_, stream_base_ + 1, 3 * k, 3, n_v);
   Vec3 e_white_N_m, e_v_E_mps;
   for (int i = 0; i < 3; ++i) {
-    const auto c = 3 * k + static_cast<std::uint64_t>(i);
-    e_white_N_m(i) = sigma_N_m(i) * noise_->standard_normal(lane_, stream_base_ + 0, c);
-    e_v_E_mps(i) = config_.sigma_velocity_mps * noise_->standard_normal(lane_, stream_base_ + 1, c);
+    e_white_N_m(i) = sigma_N_m(i) * n_p[i];
+    e_v_E_mps(i) = config_.sigma_velocity_mps * n_v[i];
   }
   GnssFix& fix = queue_[static_cast<std::size_t>((head_ + size_) % kGnssMaxPendingFixes)];
   ++size_;

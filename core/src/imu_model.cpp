@@ -130,20 +130,18 @@ void validate_imu_config(const ImuConfig& config, const std::string& where) {
 
 ImuErrors sample_imu_errors(const ImuConfig& config, const NormalSource& noise, std::uint64_t lane,
                             std::uint64_t stream_base) {
-  const std::uint64_t stream = stream_base + 4;
+  // Counters 0..23 of stream s+4 in one call: gyro bias 0-2, gyro M 3-11, accel bias 12-14, accel M 15-23.
+  double n[24];
+  noise.standard_normals(lane, stream_base + 4, 0, 24, n);
   ImuErrors e;
-  auto draw = [&](std::uint64_t counter) { return noise.standard_normal(lane, stream, counter); };
-  auto fill_m = [&](Mat3& m, std::uint64_t counter0, double sf_sigma, double mis_sigma) {
+  auto fill_m = [&](Mat3& m, int counter0, double sf_sigma, double mis_sigma) {
     for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) {
-        const double n = draw(counter0 + static_cast<std::uint64_t>(3 * i + j));
-        m(i, j) = (i == j ? sf_sigma : mis_sigma) * n;
-      }
+      for (int j = 0; j < 3; ++j) m(i, j) = (i == j ? sf_sigma : mis_sigma) * n[counter0 + 3 * i + j];
     }
   };
   for (int i = 0; i < 3; ++i) {
-    e.gyro_bias_turn_on_radps(i) = config.gyro.bias_turn_on_sigma_radps * draw(static_cast<std::uint64_t>(i));
-    e.accel_bias_turn_on_mps2(i) = config.accel.bias_turn_on_sigma_mps2 * draw(12 + static_cast<std::uint64_t>(i));
+    e.gyro_bias_turn_on_radps(i) = config.gyro.bias_turn_on_sigma_radps * n[i];
+    e.accel_bias_turn_on_mps2(i) = config.accel.bias_turn_on_sigma_mps2 * n[12 + i];
   }
   fill_m(e.gyro_scale_misalignment, 3, config.gyro.scale_factor_sigma, config.gyro.misalignment_sigma_rad);
   fill_m(e.accel_scale_misalignment, 15, config.accel.scale_factor_sigma, config.accel.misalignment_sigma_rad);
@@ -164,10 +162,12 @@ ImuModel::ImuModel(const ImuConfig& config, const ImuErrors& errors, const Norma
   gyro_white_radps_ = config.gyro.arw_radpsqrts * inv_sqrt_dt;
   accel_white_mps2_ = config.accel.vrw_mpspsqrts * inv_sqrt_dt;
   // Steady-state start (draw index 0 of the GM streams).
+  double n_g[3], n_a[3];
+  noise_->standard_normals(lane_, stream_base_ + 2, 0, 3, n_g);
+  noise_->standard_normals(lane_, stream_base_ + 3, 0, 3, n_a);
   for (int i = 0; i < 3; ++i) {
-    const auto c = static_cast<std::uint64_t>(i);
-    gyro_bias_gm_radps_(i) = config.gyro.bias_gm_sigma_radps * noise_->standard_normal(lane_, stream_base_ + 2, c);
-    accel_bias_gm_mps2_(i) = config.accel.bias_gm_sigma_mps2 * noise_->standard_normal(lane_, stream_base_ + 3, c);
+    gyro_bias_gm_radps_(i) = config.gyro.bias_gm_sigma_radps * n_g[i];
+    accel_bias_gm_mps2_(i) = config.accel.bias_gm_sigma_mps2 * n_a[i];
   }
 }
 
@@ -180,14 +180,16 @@ ImuSample ImuModel::measure(double t_s, const Vec3& f_B_mps2, const Vec3& w_IB_B
                    gyro_bias_gm_radps_;
   const std::uint64_t c_white = 3 * k_;
   const std::uint64_t c_gm = 3 * (k_ + 1);  // GM draw index 0 is the initial state
+  double n_wg[3], n_wa[3], n_gg[3], n_ga[3];  // one triad per stream
+  noise_->standard_normals(lane_, stream_base_ + 0, c_white, 3, n_wg);
+  noise_->standard_normals(lane_, stream_base_ + 1, c_white, 3, n_wa);
+  noise_->standard_normals(lane_, stream_base_ + 2, c_gm, 3, n_gg);
+  noise_->standard_normals(lane_, stream_base_ + 3, c_gm, 3, n_ga);
   for (int i = 0; i < 3; ++i) {
-    const auto ui = static_cast<std::uint64_t>(i);
-    s.w_IB_B_radps(i) += gyro_white_radps_ * noise_->standard_normal(lane_, stream_base_ + 0, c_white + ui);
-    s.f_B_mps2(i) += accel_white_mps2_ * noise_->standard_normal(lane_, stream_base_ + 1, c_white + ui);
-    gyro_bias_gm_radps_(i) = gyro_phi_ * gyro_bias_gm_radps_(i) +
-                             gyro_gm_drive_radps_ * noise_->standard_normal(lane_, stream_base_ + 2, c_gm + ui);
-    accel_bias_gm_mps2_(i) = accel_phi_ * accel_bias_gm_mps2_(i) +
-                             accel_gm_drive_mps2_ * noise_->standard_normal(lane_, stream_base_ + 3, c_gm + ui);
+    s.w_IB_B_radps(i) += gyro_white_radps_ * n_wg[i];
+    s.f_B_mps2(i) += accel_white_mps2_ * n_wa[i];
+    gyro_bias_gm_radps_(i) = gyro_phi_ * gyro_bias_gm_radps_(i) + gyro_gm_drive_radps_ * n_gg[i];
+    accel_bias_gm_mps2_(i) = accel_phi_ * accel_bias_gm_mps2_(i) + accel_gm_drive_mps2_ * n_ga[i];
   }
   ++k_;
   return s;

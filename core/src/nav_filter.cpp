@@ -43,18 +43,93 @@ Vec3 scale_misalignment_variance(double sf, double mis, const Vec3& dx) {
   return (sf * sf) * dx2 + (mis * mis) * (Vec3::Constant(total) - dx2);
 }
 
-/// Y = Phi X exploiting the block structure of Phi (header comment): the position rows add dt times
-/// the velocity rows, the velocity and attitude rows have four and two nonzero 3x3 blocks, the bias
-/// rows are identity. About 860 multiply-adds instead of 3375 for a dense 15x15 product.
-void apply_transition(const NavMatrix& Phi, const NavMatrix& X, NavMatrix& Y) {
-  Y.middleRows<3>(kNavPos) = X.middleRows<3>(kNavPos) + Phi(kNavPos, kNavVel) * X.middleRows<3>(kNavVel);
-  Y.middleRows<3>(kNavVel).noalias() = Phi.block<3, 3>(kNavVel, kNavPos) * X.middleRows<3>(kNavPos);
-  Y.middleRows<3>(kNavVel).noalias() += Phi.block<3, 3>(kNavVel, kNavVel) * X.middleRows<3>(kNavVel);
-  Y.middleRows<3>(kNavVel).noalias() += Phi.block<3, 3>(kNavVel, kNavAtt) * X.middleRows<3>(kNavAtt);
-  Y.middleRows<3>(kNavVel).noalias() += Phi.block<3, 3>(kNavVel, kNavAccelBias) * X.middleRows<3>(kNavAccelBias);
-  Y.middleRows<3>(kNavAtt).noalias() = Phi.block<3, 3>(kNavAtt, kNavAtt) * X.middleRows<3>(kNavAtt);
-  Y.middleRows<3>(kNavAtt).noalias() += Phi.block<3, 3>(kNavAtt, kNavGyroBias) * X.middleRows<3>(kNavGyroBias);
-  Y.bottomRows<6>() = X.bottomRows<6>();
+/// acc += sum_{k in [k0, k1)} Phi(c, k) X.col(k) (X column-major, columns of kNavStates; acc not in X).
+inline void accumulate_columns(const double* __restrict x, const NavMatrix& Phi, int c, int k0, int k1,
+                               double* __restrict acc) {
+  for (int k = k0; k < k1; ++k) {
+    const double a = Phi(c, k);
+    const double* xk = x + k * kNavStates;
+    for (int r = 0; r < kNavStates; ++r) acc[r] += a * xk[r];
+  }
+}
+
+/// Y = X Phi^T for the transition's block structure (header comment), column by column: column c of
+/// Y is sum_k Phi(c, k) X.col(k) over the nonzeros of row c of Phi, so every operation is an axpy on a
+/// contiguous 15-vector (column-major storage) that the compiler vectorises. Rows of Phi: position
+/// {I, dt I} at columns {c, c + 3}; velocity: columns 0-8 and 12-14; attitude: columns 6-11; bias rows
+/// identity. 60 axpys of 15 (900 multiply-adds) with no strided access; the previous version did the
+/// same count as 3-row strided block products, a dense product would be 3375. The zeros skipped are
+/// structural (F has no other entries), so the result equals the dense X Phi^T up to the order of the
+/// additions. (Tried and measured no faster on the AVX-512 development machine: columns padded to 16
+/// rows, and Phi P Phi^T = P + U + U^T + D U with U = P (Phi - I)^T, which avoids the full transpose.)
+void multiply_by_transition_transpose(const NavMatrix& X, const NavMatrix& Phi, NavMatrix& Y) {
+  constexpr int n = kNavStates;
+  const double* __restrict x = X.data();
+  double* __restrict y = Y.data();
+  for (int j = 0; j < 3; ++j) {
+    const int c = kNavPos + j;
+    const double dt = Phi(c, kNavVel + j);
+    const double* xp = x + c * n;
+    const double* xv = x + (kNavVel + j) * n;
+    for (int r = 0; r < n; ++r) y[c * n + r] = xp[r] + dt * xv[r];
+  }
+  for (int j = 0; j < 3; ++j) {
+    double* acc = y + (kNavVel + j) * n;
+    for (int r = 0; r < n; ++r) acc[r] = 0.0;
+    accumulate_columns(x, Phi, kNavVel + j, kNavPos, kNavGyroBias, acc);
+    accumulate_columns(x, Phi, kNavVel + j, kNavAccelBias, kNavStates, acc);
+  }
+  for (int j = 0; j < 3; ++j) {
+    double* acc = y + (kNavAtt + j) * n;
+    for (int r = 0; r < n; ++r) acc[r] = 0.0;
+    accumulate_columns(x, Phi, kNavAtt + j, kNavAtt, kNavAccelBias, acc);
+  }
+  Y.rightCols<6>() = X.rightCols<6>();
+}
+
+using Mat15x6 = Eigen::Matrix<double, kNavStates, 6>;
+using Mat6x15 = Eigen::Matrix<double, 6, kNavStates>;
+
+/// Y.col(j) += sum_k coef(k, j) A.col(k) for the 15 columns of Y (A 15x6): Y += A C with C(k, j) =
+/// coef(k, j), as contiguous axpys (the products of the GNSS update).
+template <class Coef>
+void add_product_15x6(NavMatrix& Y, const Mat15x6& A, Coef coef) {
+  const double* __restrict a = A.data();
+  double* __restrict y = Y.data();
+  for (int j = 0; j < kNavStates; ++j) {
+    double* __restrict yj = y + j * kNavStates;
+    for (int k = 0; k < 6; ++k) {
+      const double c = coef(k, j);
+      const double* __restrict ak = a + k * kNavStates;
+      for (int r = 0; r < kNavStates; ++r) yj[r] += c * ak[r];
+    }
+  }
+}
+
+/// Solves X S = B in place for X (rows of B: any count R) with S = L L^T, L lower triangular 6x6 with
+/// inverse diagonal `inv_d`: Z L^T = B column by column forward, then X L = Z backward. Every step is an
+/// axpy on a contiguous column of R, so the 15-row case (the gain) vectorises; no division in the loop.
+template <int R>
+void solve_right_cholesky_6(const Mat6& L, const Vec6& inv_d, Eigen::Matrix<double, R, 6>& B) {
+  for (int j = 0; j < 6; ++j) {  // (Z L^T).col(j) = sum_{k <= j} L(j, k) Z.col(k)
+    for (int k = 0; k < j; ++k) B.col(j) -= L(j, k) * B.col(k);
+    B.col(j) *= inv_d(j);
+  }
+  for (int j = 5; j >= 0; --j) {  // (X L).col(j) = sum_{k >= j} L(k, j) X.col(k)
+    for (int k = j + 1; k < 6; ++k) B.col(j) -= L(k, j) * B.col(k);
+    B.col(j) *= inv_d(j);
+  }
+}
+
+/// P <- (P + P^T) / 2 in place (removes the rounding asymmetry of the products).
+void symmetrize(NavMatrix& P) {
+  for (int j = 1; j < kNavStates; ++j) {
+    for (int i = 0; i < j; ++i) {
+      const double s = 0.5 * (P(i, j) + P(j, i));
+      P(i, j) = s;
+      P(j, i) = s;
+    }
+  }
 }
 
 }  // namespace
@@ -141,24 +216,41 @@ void NavFilter::refresh_estimate_outputs() {
   estimate_.f_B_mps2 = last_f_B_mps2_ - estimate_.accel_bias_mps2;
 }
 
+void NavFilter::set_step(double dt_s) {
+  const ImuConfig& m = config_.imu;
+  gyro_phi_ = std::exp(-dt_s / m.gyro.bias_gm_tau_s);
+  accel_phi_ = std::exp(-dt_s / m.accel.bias_gm_tau_s);
+  q_v_ = m.accel.vrw_mpspsqrts * m.accel.vrw_mpspsqrts * dt_s;
+  q_att_ = m.gyro.arw_radpsqrts * m.gyro.arw_radpsqrts * dt_s;
+  q_bg_ = m.gyro.bias_gm_sigma_radps * m.gyro.bias_gm_sigma_radps * (1.0 - gyro_phi_ * gyro_phi_);
+  q_ba_ = m.accel.bias_gm_sigma_mps2 * m.accel.bias_gm_sigma_mps2 * (1.0 - accel_phi_ * accel_phi_);
+  q_ie_half_ = quat_exp(-0.5 * dt_s * w_IE_E_radps_);
+  q_ie_full_ = quat_exp(-dt_s * w_IE_E_radps_);
+  const Mat3 W = skew(w_IE_E_radps_);
+  ww_dt_ = W * W * dt_s;
+  Phi_.block<3, 3>(kNavPos, kNavVel) = Mat3::Identity() * dt_s;
+  Phi_.block<3, 3>(kNavVel, kNavVel) = Mat3::Identity() - 2.0 * dt_s * W;
+  Phi_.block<3, 3>(kNavAtt, kNavAtt) = Mat3::Identity() - dt_s * W;
+  last_dt_s_ = dt_s;
+}
+
 void NavFilter::propagate(const ImuSample& imu, double dt_s) {
   TOUCHDOWN_CHECK(std::isfinite(dt_s) && dt_s > 0.0 && dt_s <= 0.1, dt_s);
   if (config_.mode == NavMode::perfect) {
     estimate_.t_s += dt_s;
     return;
   }
-  if (dt_s != last_dt_s_) {
-    gyro_phi_ = std::exp(-dt_s / config_.imu.gyro.bias_gm_tau_s);
-    accel_phi_ = std::exp(-dt_s / config_.imu.accel.bias_gm_tau_s);
-    last_dt_s_ = dt_s;
-  }
+  if (dt_s != last_dt_s_) set_step(dt_s);
   const Vec3 f_B_mps2 = imu.f_B_mps2 - estimate_.accel_bias_mps2;
   const Vec3 w_IB_B_radps = imu.w_IB_B_radps - estimate_.gyro_bias_radps;
   const Vec3& w_IE_E = w_IE_E_radps_;
 
   // --- Nominal state (Groves sec. 5.2, ECEF mechanisation; header comment) ---
+  // Exp_B(w dt) = Exp_B(w dt / 2)^2 (same axis): one sine and cosine per step for both rotations; the
+  // Earth-rotation factors depend only on dt (set_step).
   const Quat& q_EB = estimate_.q_EB;
-  const Quat q_EB_mid = quat_exp(-0.5 * dt_s * w_IE_E) * q_EB * quat_exp(0.5 * dt_s * w_IB_B_radps);
+  const Quat q_body_half = quat_exp(0.5 * dt_s * w_IB_B_radps);
+  const Quat q_EB_mid = q_ie_half_ * q_EB * q_body_half;
   const Mat3 R_EB_mid = q_EB_mid.normalized().toRotationMatrix();
   const Vec3 f_E_mps2 = R_EB_mid * f_B_mps2;
   const Vec3& p = estimate_.p_EBcm_E_m;
@@ -170,32 +262,28 @@ void NavFilter::propagate(const ImuSample& imu, double dt_s) {
   const Vec3 p_new = p + (0.5 * dt_s) * (v + v_new);
 
   // --- Error-state transition Phi = I + F dt, header comment ---
+  // The blocks that depend only on dt and w_IE (position-velocity, velocity-velocity, attitude-attitude,
+  // the centrifugal part of velocity-position) are set once per dt by set_step(); here the ones that
+  // change every step.
   const double r2 = p.squaredNorm();
   const double r = std::sqrt(r2);
   const Vec3 u = p / r;
   const Mat3 G = (config_.gravity.gm_m3ps2 / (r2 * r)) * (3.0 * u * u.transpose() - Mat3::Identity());
-  const Mat3 W = skew(w_IE_E);
   const Mat3 R_dt = R_EB_mid * dt_s;
-  Phi_.block<3, 3>(kNavPos, kNavVel) = Mat3::Identity() * dt_s;
-  Phi_.block<3, 3>(kNavVel, kNavPos) = (G - W * W) * dt_s;
-  Phi_.block<3, 3>(kNavVel, kNavVel) = Mat3::Identity() - 2.0 * dt_s * W;
+  Phi_.block<3, 3>(kNavVel, kNavPos) = G * dt_s - ww_dt_;
   Phi_.block<3, 3>(kNavVel, kNavAtt) = -skew(f_E_mps2) * dt_s;
   Phi_.block<3, 3>(kNavVel, kNavAccelBias) = -R_dt;
-  Phi_.block<3, 3>(kNavAtt, kNavAtt) = Mat3::Identity() - dt_s * W;
   Phi_.block<3, 3>(kNavAtt, kNavGyroBias) = -R_dt;
   // Bias blocks stay identity: random constant plus random walk (header comment).
 
-  // P <- Phi P Phi^T = Phi (Phi P)^T (P symmetric), with the block-sparse product.
-  apply_transition(Phi_, P_, work_a_);
+  // P <- Phi P Phi^T: X = P Phi^T, then X^T Phi^T = Phi P^T Phi^T = Phi P Phi^T (P symmetric).
+  multiply_by_transition_transpose(P_, Phi_, work_a_);
   work_b_ = work_a_.transpose();
-  apply_transition(Phi_, work_b_, P_);
+  multiply_by_transition_transpose(work_b_, Phi_, P_);
 
-  // Process noise (diagonal): white noise densities, GM driving noise, and the change of M f, M w.
+  // Process noise (diagonal): white noise densities, GM driving noise (set_step), and the change of
+  // M f, M w.
   const ImuConfig& m = config_.imu;
-  const double q_v = m.accel.vrw_mpspsqrts * m.accel.vrw_mpspsqrts * dt_s;
-  const double q_att = m.gyro.arw_radpsqrts * m.gyro.arw_radpsqrts * dt_s;
-  const double q_bg = m.gyro.bias_gm_sigma_radps * m.gyro.bias_gm_sigma_radps * (1.0 - gyro_phi_ * gyro_phi_);
-  const double q_ba = m.accel.bias_gm_sigma_mps2 * m.accel.bias_gm_sigma_mps2 * (1.0 - accel_phi_ * accel_phi_);
   Vec3 q_bg_extra = Vec3::Zero(), q_ba_extra = Vec3::Zero();
   if (config_.model_scale_misalignment) {
     const Vec3 dw = imu.w_IB_B_radps - (have_last_imu_ ? last_w_B_radps_ : Vec3::Zero());
@@ -204,14 +292,17 @@ void NavFilter::propagate(const ImuSample& imu, double dt_s) {
     q_ba_extra = scale_misalignment_variance(m.accel.scale_factor_sigma, m.accel.misalignment_sigma_rad, df);
   }
   for (int i = 0; i < 3; ++i) {
-    P_(kNavVel + i, kNavVel + i) += q_v;
-    P_(kNavAtt + i, kNavAtt + i) += q_att;
-    P_(kNavGyroBias + i, kNavGyroBias + i) += q_bg + q_bg_extra(i);
-    P_(kNavAccelBias + i, kNavAccelBias + i) += q_ba + q_ba_extra(i);
+    P_(kNavVel + i, kNavVel + i) += q_v_;
+    P_(kNavAtt + i, kNavAtt + i) += q_att_;
+    P_(kNavGyroBias + i, kNavGyroBias + i) += q_bg_ + q_bg_extra(i);
+    P_(kNavAccelBias + i, kNavAccelBias + i) += q_ba_ + q_ba_extra(i);
   }
-  P_ = 0.5 * (P_ + P_.transpose()).eval();
+  symmetrize(P_);
 
-  estimate_.q_EB = (quat_exp(-dt_s * w_IE_E) * q_EB * quat_exp(dt_s * w_IB_B_radps)).normalized();
+  const Quat q_body_full(q_body_half.w() * q_body_half.w() - q_body_half.vec().squaredNorm(),
+                         2.0 * q_body_half.w() * q_body_half.x(), 2.0 * q_body_half.w() * q_body_half.y(),
+                         2.0 * q_body_half.w() * q_body_half.z());
+  estimate_.q_EB = (q_ie_full_ * q_EB * q_body_full).normalized();
   estimate_.v_EBcm_E_mps = v_new;
   estimate_.p_EBcm_E_m = p_new;
   estimate_.t_s += dt_s;
@@ -236,23 +327,32 @@ GnssUpdateResult NavFilter::update_gnss(const GnssFix& fix) {
   R.topLeftCorner<3, 3>() = fix.R_p_E_m2 + extra_m2 * Mat3::Identity();
   R.bottomRightCorner<3, 3>() = (fix.sigma_v_mps * fix.sigma_v_mps) * Mat3::Identity();
   const Mat6 S = P_.topLeftCorner<6, 6>() + R;
-  const Eigen::LLT<Mat6> llt(S);
+  const Eigen::LLT<Mat6> llt(S);  // fixed-size factorisation; the solves below are hand-written
   if (llt.info() != Eigen::Success) {
     ++n_rejected_;
     return GnssUpdateResult::gated;
   }
-  last_nis_ = y.dot(llt.solve(y));
+  const Mat6 L = llt.matrixL();
+  const Vec6 inv_d = L.diagonal().cwiseInverse();
+  Eigen::Matrix<double, 1, 6> S_inv_y = y.transpose();  // y^T S^-1 (S symmetric)
+  solve_right_cholesky_6(L, inv_d, S_inv_y);
+  last_nis_ = S_inv_y.dot(y.transpose());
   if (config_.gnss_gate_chi2 > 0.0 && last_nis_ > config_.gnss_gate_chi2) {
     ++n_rejected_;
     return GnssUpdateResult::gated;
   }
-  // K = P H^T S^-1 = (S^-1 H P)^T, H P = the first six rows of P (P symmetric).
-  const Eigen::Matrix<double, kNavStates, 6> K = llt.solve(P_.topRows<6>()).transpose();
+  // K = P H^T S^-1, P H^T = the first six columns of P; H P = its transpose (P symmetric).
+  const Mat6x15 HP = P_.topRows<6>();
+  Mat15x6 K = P_.leftCols<6>();
+  solve_right_cholesky_6(L, inv_d, K);
   const NavVector dx = K * y;
-  // Joseph form: P = (I - K H) P (I - K H)^T + K R K^T.
-  NavMatrix I_KH = NavMatrix::Identity();
-  I_KH.leftCols<6>() -= K;
-  P_ = (I_KH * P_ * I_KH.transpose()).eval() + K * R * K.transpose();
+  // Joseph form P = (I - K H) P (I - K H)^T + K R K^T, expanded for H = [I 0] so that only 15x6
+  // factors appear: M = (I - K H) P = P - K (H P); M (I - K H)^T = M - (M H^T) K^T with M H^T the first
+  // six columns of M; so P = M + (K R - M H^T) K^T. Same value as the dense form (the products are
+  // reassociated), about 3200 multiply-adds instead of 8600, as column axpys.
+  add_product_15x6(P_, K, [&](int k, int j) { return -HP(k, j); });  // P_ is M now
+  const Mat15x6 N = K * R - P_.leftCols<6>();
+  add_product_15x6(P_, N, [&](int k, int j) { return K(j, k); });
 
   // Injection (header comment) and the same correction for the stored history.
   const Vec3 dp = dx.segment<3>(kNavPos), dv = dx.segment<3>(kNavVel), dtheta = dx.segment<3>(kNavAtt);
@@ -270,7 +370,7 @@ GnssUpdateResult NavFilter::update_gnss(const GnssFix& fix) {
   const Mat3 G_theta = Mat3::Identity() - 0.5 * skew(dtheta);
   P_.middleRows<3>(kNavAtt) = (G_theta * P_.middleRows<3>(kNavAtt)).eval();
   P_.middleCols<3>(kNavAtt) = (P_.middleCols<3>(kNavAtt) * G_theta.transpose()).eval();
-  P_ = 0.5 * (P_ + P_.transpose()).eval();
+  symmetrize(P_);
   ++n_applied_;
   refresh_estimate_outputs();
   return GnssUpdateResult::applied;

@@ -45,6 +45,24 @@ TEST(RunNormalSource, TheBlockMemoNeverChangesAValue) {
           EXPECT_EQ(s->standard_normal(0, stream, k), formula(s->master_seed(), s->i_run(), stream, k));
 }
 
+TEST(RunNormalSource, BatchDrawsEqualSingleDrawsAtEveryOffsetAndLength) {
+  // standard_normals() (what the sensor models call) against standard_normal() counter by counter:
+  // starts inside a block (counter0 % 3 = 1, 2), runs across block boundaries, lengths 0 .. 25.
+  const RunNormalSource noise(20261213, 7);
+  for (std::uint64_t stream : {100ULL, 203ULL}) {
+    for (std::uint64_t counter0 : {0ULL, 1ULL, 2ULL, 3ULL, 301ULL, 3000002ULL}) {
+      for (int n = 0; n <= 25; ++n) {
+        std::vector<double> batch(static_cast<std::size_t>(n) + 1, -99.0);
+        noise.standard_normals(3, stream, counter0, n, batch.data());
+        for (int i = 0; i < n; ++i)
+          EXPECT_EQ(batch[static_cast<std::size_t>(i)], noise.standard_normal(3, stream, counter0 + static_cast<std::uint64_t>(i)))
+              << stream << " " << counter0 << " " << n << " " << i;
+        EXPECT_EQ(batch[static_cast<std::size_t>(n)], -99.0) << "wrote past n";
+      }
+    }
+  }
+}
+
 TEST(RunNormalSource, DependsOnTheRunNotOnTheLaneArgument) {
   const RunNormalSource a(5, 17);
   EXPECT_EQ(a.standard_normal(0, 100, 9), a.standard_normal(255, 100, 9));

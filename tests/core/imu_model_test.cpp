@@ -202,6 +202,58 @@ TEST(ImuModel, SameLaneAndStreamReproduceOutputsOthersDiffer) {
   }
 }
 
+TEST(NormalSource, BatchDrawsEqualSingleDraws) {
+  // The default standard_normals() (HashNormalSource) and ZeroNormalSource's override: the value at
+  // each counter is the one standard_normal() gives, whatever the start and length.
+  const HashNormalSource hash(9);
+  const ZeroNormalSource zero;
+  for (std::uint64_t counter0 : {0ULL, 1ULL, 2ULL, 1000001ULL}) {
+    double out[7];
+    hash.standard_normals(4, 102, counter0, 7, out);
+    for (int i = 0; i < 7; ++i) EXPECT_EQ(out[i], hash.standard_normal(4, 102, counter0 + static_cast<std::uint64_t>(i)));
+    zero.standard_normals(4, 102, counter0, 7, out);
+    for (int i = 0; i < 7; ++i) EXPECT_EQ(out[i], 0.0);
+  }
+}
+
+TEST(ImuModel, DrawsTheDocumentedStreamsAndCounters) {
+  // White noise and GM biases recomputed from the header's formulas with single standard_normal()
+  // calls at streams s+0..s+3, counters 3 k + axis (GM: 3 (k + 1) + axis, 0..2 its initial state).
+  ImuConfig config;
+  config.gyro.arw_radpsqrts = 1e-4;
+  config.gyro.bias_gm_sigma_radps = 2e-5;
+  config.gyro.bias_gm_tau_s = 0.5;
+  config.accel.vrw_mpspsqrts = 3e-3;
+  config.accel.bias_gm_sigma_mps2 = 4e-4;
+  config.accel.bias_gm_tau_s = 0.7;
+  const HashNormalSource noise(77);
+  const std::uint64_t lane = 5, s = 100;
+  const double dt = 0.01;
+  ImuModel imu(config, ImuErrors{}, noise, lane, s, dt);
+  const double phi_g = std::exp(-dt / config.gyro.bias_gm_tau_s), phi_a = std::exp(-dt / config.accel.bias_gm_tau_s);
+  Vec3 bg, ba;
+  for (int i = 0; i < 3; ++i) {
+    const auto ui = static_cast<std::uint64_t>(i);
+    bg(i) = config.gyro.bias_gm_sigma_radps * noise.standard_normal(lane, s + 2, ui);
+    ba(i) = config.accel.bias_gm_sigma_mps2 * noise.standard_normal(lane, s + 3, ui);
+  }
+  const Vec3 f(1.0, -2.0, 9.0), w(0.1, 0.0, -0.2);
+  for (std::uint64_t k = 0; k < 50; ++k) {
+    const ImuSample m = imu.measure(static_cast<double>(k) * dt, f, w);
+    for (int i = 0; i < 3; ++i) {
+      const auto ui = static_cast<std::uint64_t>(i);
+      const double wg = config.gyro.arw_radpsqrts / std::sqrt(dt) * noise.standard_normal(lane, s + 0, 3 * k + ui);
+      const double wa = config.accel.vrw_mpspsqrts / std::sqrt(dt) * noise.standard_normal(lane, s + 1, 3 * k + ui);
+      EXPECT_NEAR(m.w_IB_B_radps(i), w(i) + bg(i) + wg, 1e-15) << k << " " << i;
+      EXPECT_NEAR(m.f_B_mps2(i), f(i) + ba(i) + wa, 1e-14) << k << " " << i;
+      bg(i) = phi_g * bg(i) + config.gyro.bias_gm_sigma_radps * std::sqrt(1.0 - phi_g * phi_g) *
+                                  noise.standard_normal(lane, s + 2, 3 * (k + 1) + ui);
+      ba(i) = phi_a * ba(i) + config.accel.bias_gm_sigma_mps2 * std::sqrt(1.0 - phi_a * phi_a) *
+                                  noise.standard_normal(lane, s + 3, 3 * (k + 1) + ui);
+    }
+  }
+}
+
 TEST(ImuModel, PrintsCostPerSample) {
   const ImuConfig config = ImuConfig::navigation_grade();
   const HashNormalSource noise(1);

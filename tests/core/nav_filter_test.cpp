@@ -412,6 +412,65 @@ TEST(NavFilter, CovariancePropagationIsPhiPPhiTransposePlusDiagonalQ) {
   }
 }
 
+TEST(NavFilter, GnssUpdateIsTheDenseJosephFormAndInjection) {
+  // The update computes the gain and the Joseph form from 15x6 factors (H = [I 0]); compare with the
+  // textbook dense expressions: K = P H^T S^-1, P+ = (I - K H) P (I - K H)^T + K R K^T, dx = K y,
+  // NIS = y^T S^-1 y, then the attitude reset G P G^T (G_theta = I - [dtheta/2]x).
+  NavFilterConfig fc;
+  Truth truth;
+  NavInitialEstimate init;
+  init.p_EBcm_E_m = truth.p_E_m;
+  init.v_EBcm_E_mps = truth.v_E_mps;
+  init.q_EB = truth.q_EB;
+  init.sigma_gyro_bias_radps = Vec3::Constant(fc.imu.gyro_bias_sigma_radps());
+  init.sigma_accel_bias_mps2 = Vec3::Constant(fc.imu.accel_bias_sigma_mps2());
+  NavFilter filter(fc, init);
+  ImuSample s;
+  s.f_B_mps2 = Vec3(15.0, 1.0, -0.8);
+  s.w_IB_B_radps = Vec3(0.02, -0.01, 0.015);
+  for (int k = 0; k < 80; ++k) filter.propagate(s, kDt_s);  // correlated P
+  GnssFix fix;
+  fix.t_valid_s = filter.estimate().t_s;
+  fix.p_EBcm_E_m = filter.estimate().p_EBcm_E_m + Vec3(1.5, -0.7, 2.0);
+  fix.v_EBcm_E_mps = filter.estimate().v_EBcm_E_mps + Vec3(0.02, 0.05, -0.03);
+  fix.R_p_E_m2 << 1.2, 0.3, -0.1, 0.3, 0.9, 0.2, -0.1, 0.2, 2.5;
+  fix.sigma_v_mps = 0.05;
+  const NavMatrix P0 = filter.covariance();
+  const NavEstimate e0 = filter.estimate();
+  ASSERT_EQ(filter.update_gnss(fix), GnssUpdateResult::applied);
+
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  Eigen::Matrix<double, 6, kNavStates> H = Eigen::Matrix<double, 6, kNavStates>::Zero();
+  H.leftCols<6>().setIdentity();
+  Mat6 R = Mat6::Zero();
+  R.topLeftCorner<3, 3>() = fix.R_p_E_m2;
+  R.bottomRightCorner<3, 3>() = fix.sigma_v_mps * fix.sigma_v_mps * Mat3::Identity();
+  Eigen::Matrix<double, 6, 1> y;
+  y << fix.p_EBcm_E_m - e0.p_EBcm_E_m, fix.v_EBcm_E_mps - e0.v_EBcm_E_mps;
+  const Mat6 S = H * P0 * H.transpose() + R;
+  const Eigen::Matrix<double, kNavStates, 6> K = P0 * H.transpose() * S.inverse();
+  const NavMatrix I_KH = NavMatrix::Identity() - K * H;
+  NavMatrix expected = I_KH * P0 * I_KH.transpose() + K * R * K.transpose();
+  const NavVector dx = K * y;
+  Mat3 G_theta = Mat3::Identity();
+  G_theta << 1.0, 0.5 * dx(kNavAtt + 2), -0.5 * dx(kNavAtt + 1), -0.5 * dx(kNavAtt + 2), 1.0, 0.5 * dx(kNavAtt),
+      0.5 * dx(kNavAtt + 1), -0.5 * dx(kNavAtt), 1.0;
+  NavMatrix G = NavMatrix::Identity();
+  G.block<3, 3>(kNavAtt, kNavAtt) = G_theta;
+  expected = (G * expected * G.transpose()).eval();
+
+  EXPECT_NEAR(filter.last_innovation_nis(), y.dot(S.inverse() * y), 1e-10 * y.dot(S.inverse() * y));
+  EXPECT_LT((filter.estimate().p_EBcm_E_m - (e0.p_EBcm_E_m + dx.segment<3>(kNavPos))).norm(), 1e-9);
+  EXPECT_LT((filter.estimate().v_EBcm_E_mps - (e0.v_EBcm_E_mps + dx.segment<3>(kNavVel))).norm(), 1e-12);
+  EXPECT_LT((filter.estimate().accel_bias_mps2 - (e0.accel_bias_mps2 + dx.segment<3>(kNavAccelBias))).norm(), 1e-15);
+  // Element-wise relative to sqrt(P_ii P_jj): the two forms differ by rounding only (S's condition
+  // number here is below 1e3, so 1e-10 leaves a wide margin).
+  for (int i = 0; i < kNavStates; ++i)
+    for (int j = 0; j < kNavStates; ++j)
+      EXPECT_NEAR(filter.covariance()(i, j), expected(i, j), 1e-10 * std::sqrt(expected(i, i) * expected(j, j)))
+          << i << "," << j;
+}
+
 TEST(NavFilter, GateRejectsAnOutlierFix) {
   NavFilterConfig fc;
   fc.gnss_gate_chi2 = 33.11;  // 1e-5 tail of chi-square(6)

@@ -11,13 +11,15 @@
 /// The third counter word is a domain tag that the dispersion draws (which use {i_run, c, 0, 0})
 /// never use, so sensor noise and dispersions are independent whatever the stream numbers. Three
 /// consecutive counters share one Philox block (words 0-2 of its four), because the IMU and GNSS
-/// models draw triads at counters 3 k + axis: a triad is one block. A small per-thread cache of
-/// the last block of each stream (a memo of a pure function, so it changes no value) makes the
-/// second and third normal of a triad cost only the inverse CDF.
+/// models draw triads at counters 3 k + axis: a triad is one block. The models ask for a triad with
+/// one standard_normals() call, which computes its block once. Single standard_normal() calls keep a
+/// small per-thread cache of the last block of each stream (a memo of a pure function, so it changes
+/// no value), so the second and third normal of a triad cost only the inverse CDF there too.
 ///
 /// The source is built for one run and keyed by that run's index: the `lane` argument the sensor
 /// models pass (they pass LaneInputs::run_index) is ignored, so noise never depends on the lane or
 /// chunk a run happens to fly in. Thread-safe (no mutable state).
+#include <array>
 #include <cstdint>
 
 #include "core/imu_model.h"
@@ -34,11 +36,18 @@ class RunNormalSource final : public core::NormalSource {
 
   /// N(0, 1) draw `counter` of sensor stream `stream` of this run; `lane` is ignored (see above).
   double standard_normal(std::uint64_t lane, std::uint64_t stream, std::uint64_t counter) const override;
+  /// Draws counter0 .. counter0 + n - 1 of `stream` (the same values as standard_normal()): one Philox
+  /// block per triad, no memo; what the sensor models call.
+  void standard_normals(std::uint64_t lane, std::uint64_t stream, std::uint64_t counter0, int n,
+                        double* out) const override;
 
   std::uint64_t master_seed() const { return master_seed_; }
   std::uint64_t i_run() const { return i_run_; }
 
  private:
+  /// Philox4x64-10 block `block` of `stream` (key and counter in the file comment).
+  std::array<std::uint64_t, 4> block(std::uint64_t stream, std::uint64_t i_block) const;
+
   std::uint64_t master_seed_;
   std::uint64_t i_run_;
 };

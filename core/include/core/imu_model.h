@@ -28,7 +28,9 @@
 /// campaign can supply its counter-based Philox generator and results do not depend on the thread
 /// schedule (STYLE.md sec. 4). Streams used by an ImuModel with base stream s:
 ///   s+0 gyro white noise, s+1 accel white noise, s+2 gyro GM driving noise, s+3 accel GM driving
-///   noise; sample_imu_errors uses stream s+4. Counter = 3 k + axis (k = draw index).
+///   noise; sample_imu_errors uses stream s+4. Counter = 3 k + axis (k = draw index). The model asks
+///   for each triad with one NormalSource::standard_normals() call (the values are those of
+///   standard_normal() at the same counters).
 ///
 /// Validity: linear error model; errors small (|M| << 1); no g-sensitivity, quantisation,
 /// saturation, temperature or vibration effects. Good for navigation- and tactical-grade units within
@@ -47,6 +49,13 @@ class NormalSource {
   virtual ~NormalSource() = default;
   /// A standard normal N(0, 1) variate for run/lane `lane`, random stream `stream`, draw `counter`.
   virtual double standard_normal(std::uint64_t lane, std::uint64_t stream, std::uint64_t counter) const = 0;
+  /// Draws counter0 .. counter0 + n - 1 of (lane, stream) into out[0 .. n-1]: exactly the values of
+  /// standard_normal() for those counters (the default calls it n times). Sources override it to
+  /// amortise work shared by consecutive counters (one virtual call per triad for the sensor models).
+  virtual void standard_normals(std::uint64_t lane, std::uint64_t stream, std::uint64_t counter0, int n,
+                                double* out) const {
+    for (int i = 0; i < n; ++i) out[i] = standard_normal(lane, stream, counter0 + static_cast<std::uint64_t>(i));
+  }
 };
 
 /// Simple deterministic NormalSource for tests and single flights: SplitMix64 finaliser (Steele, Lea &
@@ -67,6 +76,9 @@ class HashNormalSource final : public NormalSource {
 class ZeroNormalSource final : public NormalSource {
  public:
   double standard_normal(std::uint64_t, std::uint64_t, std::uint64_t) const override { return 0.0; }
+  void standard_normals(std::uint64_t, std::uint64_t, std::uint64_t, int n, double* out) const override {
+    for (int i = 0; i < n; ++i) out[i] = 0.0;
+  }
 };
 
 /// Error statistics of a gyro triad (same for each axis; all 1-sigma).

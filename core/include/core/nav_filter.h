@@ -49,8 +49,11 @@
 /// enough for the linearisation (attitude error < 0.1 rad). Attitude alone is weakly observable
 /// without acceleration (yaw about the specific force), as in any GNSS/INS.
 ///
-/// Cost: fixed-size Eigen matrices, no allocation in propagate() or update_gnss(); measured cost per
-/// call is printed by tests/core/nav_filter_test.cpp (not asserted).
+/// Cost: fixed-size Eigen matrices, no allocation in propagate() or update_gnss(). Phi P Phi^T uses the
+/// block structure of Phi (60 column axpys per side, vectorised), the blocks of Phi and the factors
+/// that depend only on dt are computed once per dt, and the update uses H = [I 0] to form the Joseph
+/// product from 15x6 factors. The measured cost per call is printed by tests/core/nav_filter_test.cpp
+/// (not asserted); bench/nav_bench.cpp compares it with the previous implementation.
 #include <Eigen/Core>
 
 #include <array>
@@ -194,10 +197,18 @@ class NavFilter {
   void push_history();
   bool history_at(double t_s, Vec3& p_E_m, Vec3& v_E_mps) const;
   void refresh_estimate_outputs();
+  /// Recomputes everything that depends only on dt (and the configuration) for step dt_s.
+  void set_step(double dt_s);
 
   NavFilterConfig config_;
   Vec3 w_IE_E_radps_;
+  // Per-dt constants (set_step):
   double gyro_phi_, accel_phi_;        ///< exp(-dt/tau) for the last dt (bias random-walk variance)
+  double q_v_ = 0.0, q_att_ = 0.0;     ///< white-noise variances per step, N^2 dt
+  double q_bg_ = 0.0, q_ba_ = 0.0;     ///< GM driving variances per step, sigma^2 (1 - phi^2)
+  Quat q_ie_half_ = Quat::Identity();  ///< Exp_E(-w_IE dt / 2)
+  Quat q_ie_full_ = Quat::Identity();  ///< Exp_E(-w_IE dt)
+  Mat3 ww_dt_ = Mat3::Zero();          ///< [w_IE]x [w_IE]x dt (centrifugal part of Phi_vp)
   double last_dt_s_ = -1.0;
   NavEstimate estimate_;
   NavMatrix P_;
