@@ -78,6 +78,9 @@ std::vector<Entry> entries(const core::MissionConfig& mission) {
       scalar("ca_scale", "1", 1.0, "axial force coefficient / nominal", {0.0, kInf, false, false, "a coefficient scale must be >= 0"}),
       scalar("cn_scale", "1", 1.0, "normal force coefficient / nominal", {0.0, kInf, false, false, "a coefficient scale must be >= 0"}),
       scalar("density_scale", "1", 1.0, "atmospheric density / US76 at every altitude", {0.0, kInf, true, false, "a density scale must be > 0"}),
+      scalar("cm_scale", "1", 1.0, "static pitch/yaw moment coefficients / nominal (on top of cn_scale)",
+             {0.0, kInf, false, false, "a coefficient scale must be >= 0"}),
+      scalar("grid_fin_scale", "1", 1.0, "grid-fin force coefficients / nominal", {0.0, kInf, false, false, "a coefficient scale must be >= 0"}),
       scalar("wind_surface_speed_mps", "m/s", 0.0, "wind speed at the 10 m reference height (profile model)",
              {0.0, 200.0, false, false, "a wind speed must be in [0, 200] m/s"}),
       scalar("wind_jet_speed_mps", "m/s", 0.0, "jet-stream wind speed at wind_jet_altitude_m (profile model)",
@@ -267,6 +270,8 @@ MissionDispersions::MissionDispersions(const core::MissionConfig& mission, const
   c_ca_ = sampler_.column_index("ca_scale");
   c_cn_ = sampler_.column_index("cn_scale");
   c_density_ = sampler_.column_index("density_scale");
+  c_cm_ = sampler_.column_index("cm_scale");
+  c_fin_ = sampler_.column_index("grid_fin_scale");
   c_wind_surface_ = sampler_.column_index("wind_surface_speed_mps");
   c_wind_jet_ = sampler_.column_index("wind_jet_speed_mps");
   c_wind_alt_ = sampler_.column_index("wind_jet_altitude_m");
@@ -326,6 +331,8 @@ core::LaneInputs MissionDispersions::lane_inputs(std::uint64_t i_run, std::span<
   in.ca_scale = x[c_ca_];
   in.cn_scale = x[c_cn_];
   in.density_scale = x[c_density_];
+  in.cm_scale = x[c_cm_];
+  in.grid_fin_scale = x[c_fin_];
   if (has_wind_) {
     in.has_wind = true;
     in.wind = wind_profile_from_parameters(

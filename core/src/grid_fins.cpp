@@ -147,6 +147,7 @@ GridFins::GridFins(GridFinConfig config, int n_lanes)
                   c.x_cp_m, c.first_azimuth_rad);
   TOUCHDOWN_CHECK(c.body_radius_m >= 0 && c.body_radius_m < c.r_cp_m, c.body_radius_m, c.r_cp_m);
   TOUCHDOWN_CHECK(c.table != nullptr);
+  for (int i = 0; i < lane_.n_padded(); ++i) lane_.at(kCoefficientScale, i) = 1.0;
   const std::string problem = grid_fin_table_problem(*c.table);
   TOUCHDOWN_CHECK(problem.empty(), problem);
   i_ca_ = c.table->coefficient_index("CA");
@@ -205,6 +206,7 @@ void GridFins::add_loads(const std::array<const double*, 3>& v_air_B_mps, const 
   const double* __restrict vaz = v_air_B_mps[2];
   const double* __restrict rho = density_kgpm3;
   const double* __restrict deployed = lane_.col(kDeployed);
+  const double* __restrict coef_scale = lane_.col(kCoefficientScale);
   const double* __restrict cgx = cg[0];
   const double* __restrict cgy = cg[1];
   const double* __restrict cgz = cg[2];
@@ -243,7 +245,7 @@ void GridFins::add_loads(const std::array<const double*, 3>& v_air_B_mps, const 
       const double roll_t = wx[i] * (ry * cphi + rz * sphi);  // (w_x x_B x r) . e_t
       vx[i] = vfx;
       vt[i] = kt * (-cy * sphi + cz * cphi) + roll_t;
-      kq[i] = deployed[i] * half_area * rho[i] * (vfx * vfx + vt[i] * vt[i]);
+      kq[i] = deployed[i] * coef_scale[i] * half_area * rho[i] * (vfx * vfx + vt[i] * vt[i]);
     }
     // Eigen's array sin/cos are vectorised (glibc's are not without -ffast-math); see propulsion.cpp.
     using Map = Eigen::Map<Eigen::ArrayXd>;
@@ -288,7 +290,8 @@ GridFins::FinFlow GridFins::fin_flow(int fin, int lane, const CgArrays& cg, cons
   const Eigen::Vector3d roll = Eigen::Vector3d(w.x(), 0.0, 0.0).cross(f.r);
   f.v_x = v.x();
   f.v_t = upwash_tangential_ * (v - roll).dot(f.e_t) + roll.dot(f.e_t);
-  f.k = lane_.col(kDeployed)[lane] * 0.5 * config_.area_m2 * density_kgpm3[lane] * (f.v_x * f.v_x + f.v_t * f.v_t);
+  f.k = lane_.col(kDeployed)[lane] * lane_.col(kCoefficientScale)[lane] * 0.5 * config_.area_m2 * density_kgpm3[lane] *
+        (f.v_x * f.v_x + f.v_t * f.v_t);
   f.mach = mach[lane];
   return f;
 }

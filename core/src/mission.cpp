@@ -423,6 +423,8 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
     dyn->ca_scale()[i] = li.ca_scale;
     dyn->cn_scale()[i] = li.cn_scale;
     dyn->density_scale()[i] = li.density_scale;
+    dyn->cm_scale()[i] = li.cm_scale;
+    if (fins) fins->coefficient_scale()[i] = li.grid_fin_scale;
     if (li.has_wind) dyn->set_lane_wind(i, li.wind);
     forecast_wind[ui] = !m.descent.wind_forecast ? nullptr : li.has_wind ? &li.wind : &m.environment.wind;
     p_deck_E[ui] = p_target_E + R_EG * Vec3(li.target_offset_north_m, li.target_offset_east_m, 0.0);

@@ -301,6 +301,7 @@ void RigidBodyDynamics::derivative(double /*t_s*/, const StateView& x, const Sta
 
   const double* __restrict ca_scale = scale_.col(kScaleCa);
   const double* __restrict cn_scale = scale_.col(kScaleCn);
+  const double* __restrict cm_scale = scale_.col(kScaleCm);
   double* __restrict sf_x = air_.col(kAirFx);
   double* __restrict sf_y = air_.col(kAirFy);
   double* __restrict sf_z = air_.col(kAirFz);
@@ -331,8 +332,9 @@ void RigidBodyDynamics::derivative(double /*t_s*/, const StateView& x, const Sta
     const double damp = 0.25 * rho * speed * s_ref * aero_gain;
     // Dimensional rate derivatives (thesis form) add qbar S b (p Cl_p) etc.
     const double ma_x = qs * b_ref * (c_l[i] * kn + k_p * p) + damp * b_ref * b_ref * c_lp[i] * p;
-    const double ma_y = qs * c_ref * (c_m[i] * kn + k_q * q) + damp * c_ref * c_ref * c_mq[i] * q;
-    const double ma_z = qs * b_ref * (c_yaw[i] * kn + k_r * r) + damp * b_ref * b_ref * c_nr[i] * r;
+    const double km = kn * cm_scale[i];
+    const double ma_y = qs * c_ref * (c_m[i] * km + k_q * q) + damp * c_ref * c_ref * c_mq[i] * q;
+    const double ma_z = qs * b_ref * (c_yaw[i] * km + k_r * r) + damp * b_ref * b_ref * c_nr[i] * r;
     // Transfer to Bcm: M_Bcm = M_MRP + (p_MRP - p_Bcm) x F; add external and pressure terms.
     const double arm_x = mrp_x - cg_x[i], arm_y = mrp_y - cg_y[i], arm_z = mrp_z - cg_z[i];
     const double f_x = fa_x + fx_ext[i] - pamb * pax[i];

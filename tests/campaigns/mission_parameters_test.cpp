@@ -102,6 +102,14 @@ sigma = 0.002
 distribution = "uniform"
 min = 2.0
 max = 4.0
+[dispersions.cm_scale]
+distribution = "uniform"
+min = 0.8
+max = 0.9
+[dispersions.grid_fin_scale]
+distribution = "uniform"
+min = 1.1
+max = 1.2
 [events.eo]
 kind = "engine_failure"
 probability = 1.0
@@ -122,6 +130,11 @@ duration_s = [0.5, 1.0]
   const std::size_t c_i = d.sampler().column_index("engine_isp_scale[4]");
   EXPECT_EQ(in.engine_isp_scale[4], draws[c_i]);
   EXPECT_EQ(in.engine_flow_scale[4], draws[c_t] / draws[c_i]);  // momentum thrust = flow * v_e
+  EXPECT_EQ(in.cm_scale, draws[d.sampler().column_index("cm_scale")]);
+  EXPECT_GE(in.cm_scale, 0.8);
+  EXPECT_LE(in.cm_scale, 0.9);
+  EXPECT_EQ(in.grid_fin_scale, draws[d.sampler().column_index("grid_fin_scale")]);
+  EXPECT_GE(in.grid_fin_scale, 1.1);
   ASSERT_EQ(in.failures.size(), 1u);
   EXPECT_EQ(in.failures[0].engine, static_cast<int>(draws[d.sampler().column_index("eo.engine")]));
   EXPECT_GE(in.failures[0].t_s, 3.0);
@@ -153,6 +166,8 @@ TEST(MissionDispersions, NominalCampaignIsTheNominalFlight) {
   EXPECT_EQ(in.engine_flow_scale, nominal.engine_flow_scale);
   EXPECT_EQ(in.dry_mass_delta_kg, 0.0);
   EXPECT_EQ(in.inertia_scale, 1.0);
+  EXPECT_EQ(in.cm_scale, 1.0);
+  EXPECT_EQ(in.grid_fin_scale, 1.0);
   EXPECT_FALSE(in.has_wind);
   EXPECT_TRUE(in.failures.empty());
 }

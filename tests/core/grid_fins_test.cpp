@@ -166,6 +166,14 @@ TEST(GridFins, LoadsScaleWithDynamicPressureAndDeployedFraction) {
   const Loads partial = loads_of(unfolding, Flow(unfolding.n_padded(), v, 0.5, 0.8));
   EXPECT_NEAR((partial.force() - 0.3 * base.force()).norm(), 0.0, kLoadRelTol * base.force().norm());
   EXPECT_NEAR((partial.moment() - 0.3 * base.moment()).norm(), 0.0, kLoadRelTol * base.moment().norm());
+  // The per-lane coefficient scale (a campaign dispersion) scales the loads, and the control
+  // authority the allocation sees, by the same factor.
+  GridFins scaled(default_config(), 1);
+  deploy_with(scaled, d);
+  scaled.coefficient_scale()[0] = 1.15;
+  const Loads more = loads_of(scaled, Flow(scaled.n_padded(), v, 0.5, 0.8));
+  EXPECT_NEAR((more.force() - 1.15 * base.force()).norm(), 0.0, kLoadRelTol * more.force().norm());
+  EXPECT_NEAR((more.moment() - 1.15 * base.moment()).norm(), 0.0, kLoadRelTol * more.moment().norm());
 }
 
 TEST(GridFins, DeploymentIsAConstantRateRampBothWays) {

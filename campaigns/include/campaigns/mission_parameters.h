@@ -17,6 +17,8 @@
 /// | inertia_scale                     | 1   | 1 | inertia_scale |
 /// | ca_scale, cn_scale                | 1   | 1 | ca_scale, cn_scale |
 /// | density_scale                     | 1   | 1 | density_scale |
+/// | cm_scale                          | 1   | 1 | cm_scale (pitch/yaw moment, on top of cn_scale) |
+/// | grid_fin_scale                    | 1   | 1 | grid_fin_scale (fin force coefficients) |
 /// | wind_surface_speed_mps            | m/s | 0 | wind (profile model below) |
 /// | wind_jet_speed_mps                | m/s | 0 | wind |
 /// | wind_jet_altitude_m               | m   | 12000 | wind |
@@ -143,7 +145,7 @@ class MissionDispersions {
   std::vector<std::string> result_names_;
   // Column of each parameter's first element.
   std::size_t c_thrust_ = 0, c_isp_ = 0, c_mis_pitch_ = 0, c_mis_yaw_ = 0, c_dry_ = 0, c_prop_ = 0, c_cg_y_ = 0,
-              c_cg_z_ = 0, c_inertia_ = 0, c_ca_ = 0, c_cn_ = 0, c_density_ = 0, c_wind_surface_ = 0, c_wind_jet_ = 0,
+              c_cg_z_ = 0, c_inertia_ = 0, c_ca_ = 0, c_cn_ = 0, c_density_ = 0, c_cm_ = 0, c_fin_ = 0, c_wind_surface_ = 0, c_wind_jet_ = 0,
               c_wind_alt_ = 0, c_wind_dir_ = 0, c_wind_veer_ = 0, c_target_n_ = 0, c_target_e_ = 0;
   bool has_wind_ = false;
   struct FailureColumns {

@@ -125,6 +125,9 @@ class GridFins {
   const double* deflection_rad(int fin) const { return col(kDeflection, fin); }
   /// Deployed fraction per lane, 0 stowed .. 1 deployed (the same for all fins of a lane).
   const double* deployed_fraction() const { return lane_.col(kDeployed); }
+  /// Per-lane factor on the fins' aerodynamic coefficients (1 nominal; a dispersion of the table).
+  double* coefficient_scale() { return lane_.col(kCoefficientScale); }
+  const double* coefficient_scale() const { return lane_.col(kCoefficientScale); }
   /// Sets lane `lane`'s actuator states (deployed fraction in [0, 1], deflections clamped), e.g. to
   /// start a run with the fins already out. Commands are set to the same values.
   void set_state(int lane, double deployed_fraction, const double* deflection_rad);
@@ -172,7 +175,7 @@ class GridFins {
 
  private:
   enum Field : int { kCommand, kDeflection, kNumFields };
-  enum LaneCol : int { kDeployCommand, kDeployed, kNumLaneCols };
+  enum LaneCol : int { kDeployCommand, kDeployed, kCoefficientScale, kNumLaneCols };
   enum Scratch : int {
     kVx, kVt, kQ, kAlpha, kCos, kSin, kCa, kCn, kBeta, kLagTarget, kLagError, kLagDecay, kZero, kNumScratch
   };

@@ -72,6 +72,8 @@ struct LaneInputs {
   double cg_offset_y_m = 0, cg_offset_z_m = 0;  ///< [m] lateral CG offset
   double inertia_scale = 1;           ///< all inertia tensor elements
   double ca_scale = 1, cn_scale = 1, density_scale = 1;
+  double cm_scale = 1;        ///< static pitch/yaw moment coefficients (on top of cn_scale)
+  double grid_fin_scale = 1;  ///< grid-fin force coefficients
   bool has_wind = false;
   WindProfile wind;                   ///< this run's wind (when has_wind)
   double target_offset_north_m = 0, target_offset_east_m = 0;  ///< [m] true target (deck) offset from the nominal

@@ -113,6 +113,9 @@ class RigidBodyDynamics {
   double* ca_scale() { return scale_.col(kScaleCa); }
   double* cn_scale() { return scale_.col(kScaleCn); }
   double* density_scale() { return scale_.col(kScaleDensity); }
+  /// Per-lane factor on the static pitch and yaw moment coefficients (on top of cn_scale: a shift
+  /// of the centre of pressure), 1 nominal.
+  double* cm_scale() { return scale_.col(kScaleCm); }
   /// Gives lane `lane` its own wind profile (instead of the model's); the profile must be valid.
   void set_lane_wind(int lane, const WindProfile& wind);
 
@@ -128,7 +131,7 @@ class RigidBodyDynamics {
     kAirAltitude = 0, kAirDensity, kAirPressure, kAirMach, kAirQbar, kAirSpeed, kAirU, kAirV, kAirW,
     kAirP, kAirQ, kAirR, kAirAlpha, kAirBeta, kAirFx, kAirFy, kAirFz, kNumAir
   };
-  enum Scale { kScaleCa = 0, kScaleCn, kScaleDensity, kNumScale };
+  enum Scale { kScaleCa = 0, kScaleCn, kScaleDensity, kScaleCm, kNumScale };
   enum Coef { kCA = 0, kCS, kCN, kCl, kCm, kCn, kClp, kCmq, kCnr, kNumCoef };
 
   /// Fills the body-axis coefficient arrays for lanes [0, n) from the aero database.
