@@ -412,6 +412,37 @@ TEST(NavFilter, CovariancePropagationIsPhiPPhiTransposePlusDiagonalQ) {
   }
 }
 
+TEST(NavFilter, TransitionFollowsAChangeOfStepSize) {
+  // The blocks that depend only on dt (I dt, I - 2 dt W, I - dt W, W W dt) are cached per dt: a step of
+  // another size must rebuild them, and the noise Q with them.
+  NavFilterConfig fc;
+  Truth truth;
+  NavInitialEstimate init;
+  init.p_EBcm_E_m = truth.p_E_m;
+  init.q_EB = truth.q_EB;
+  NavFilter filter(fc, init);
+  ImuSample s;
+  s.f_B_mps2 = Vec3(9.8, 0.0, 0.0);
+  const double omega = fc.earth.omega_radps();
+  for (double dt : {0.01, 0.005, 0.01, 0.02}) {
+    const double var_v0 = filter.covariance()(kNavVel + 2, kNavVel + 2);
+    const Vec3 p = filter.estimate().p_EBcm_E_m;
+    const Vec3 u = p.normalized();
+    const Mat3 G = fc.gravity.gm_m3ps2 / std::pow(p.norm(), 3) * (3.0 * u * u.transpose() - Mat3::Identity());
+    filter.propagate(s, dt);
+    const NavMatrix& Phi = filter.transition_matrix();
+    EXPECT_EQ(Phi(kNavPos, kNavVel), dt);
+    EXPECT_DOUBLE_EQ(Phi(kNavVel, kNavVel + 1), 2.0 * dt * omega);  // I - 2 dt [w_IE]x, w_IE along z
+    EXPECT_DOUBLE_EQ(Phi(kNavAtt + 1, kNavAtt), -dt * omega);      // I - dt [w_IE]x
+    // (G - W W) dt with W W = diag(-w^2, -w^2, 0).
+    EXPECT_NEAR(Phi(kNavVel, kNavPos), (G(0, 0) + omega * omega) * dt, 1e-12 * omega * omega * dt);
+    EXPECT_NEAR(Phi(kNavVel + 2, kNavPos + 2), G(2, 2) * dt, 1e-12 * omega * omega * dt);
+    // Vertical-axis (ECEF z) velocity variance grows by at least the white-noise variance N_a^2 dt.
+    EXPECT_GE(filter.covariance()(kNavVel + 2, kNavVel + 2) - var_v0,
+              0.999 * fc.imu.accel.vrw_mpspsqrts * fc.imu.accel.vrw_mpspsqrts * dt);
+  }
+}
+
 TEST(NavFilter, GnssUpdateIsTheDenseJosephFormAndInjection) {
   // The update computes the gain and the Joseph form from 15x6 factors (H = [I 0]); compare with the
   // textbook dense expressions: K = P H^T S^-1, P+ = (I - K H) P (I - K H)^T + K R K^T, dx = K y,
