@@ -88,9 +88,14 @@ SensitivityRanking rank_sensitivity(const std::string& outcome_name, std::span<c
     }
     ranking.entries.push_back(std::move(entry));
   }
+  // Parameters with fewer than kMinRankedPairs finite pairs (e.g. the start of a second GNSS
+  // outage, drawn only in the few runs that have one) rank after the rest: with four pairs a rho
+  // of 0.8 means nothing, and it headed the ranking of a 200-run campaign.
+  const auto reliable = [](const RankCorrelation& e) { return e.n >= kMinRankedPairs; };
   std::stable_sort(ranking.entries.begin(), ranking.entries.end(),
-                   [](const RankCorrelation& a, const RankCorrelation& b) {
+                   [&](const RankCorrelation& a, const RankCorrelation& b) {
                      if (a.rho.has_value() != b.rho.has_value()) return a.rho.has_value();
+                     if (reliable(a) != reliable(b)) return reliable(a);
                      if (a.rho && std::fabs(*a.rho) != std::fabs(*b.rho)) return std::fabs(*a.rho) > std::fabs(*b.rho);
                      return a.parameter < b.parameter;
                    });

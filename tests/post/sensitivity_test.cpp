@@ -167,5 +167,26 @@ TEST(RankSensitivity, OrdersByAbsoluteRhoWithNullsLast) {
   EXPECT_THROW(rank_sensitivity("x", parameters, short_outcome), std::logic_error);
 }
 
+TEST(RankSensitivity, ParametersWithFewPairsRankAfterTheRest) {
+  // A parameter drawn only in a few runs (NaN elsewhere) can show |rho| = 1 by chance: it ranks
+  // after every parameter with at least kMinRankedPairs pairs.
+  constexpr std::size_t kN = 200;
+  NormalSource source(4);
+  std::vector<double> wind_mps, rare_s(kN, std::numeric_limits<double>::quiet_NaN()), miss_m;
+  for (std::size_t i = 0; i < kN; ++i) {
+    wind_mps.push_back(source.normal());
+    miss_m.push_back(wind_mps.back() + 2.0 * source.normal());  // rho ~ 0.45
+  }
+  for (std::size_t i = 0; i < 5; ++i) rare_s[i] = miss_m[i];  // perfectly monotone on 5 runs
+  const std::vector<NamedColumn> parameters = {{"rare_s", rare_s}, {"wind_speed_mps", wind_mps}};
+  const SensitivityRanking ranking = rank_sensitivity("miss_distance_m", parameters, miss_m);
+  ASSERT_EQ(ranking.entries.size(), 2u);
+  EXPECT_EQ(ranking.entries[0].parameter, "wind_speed_mps");
+  EXPECT_EQ(ranking.entries[1].parameter, "rare_s");
+  EXPECT_EQ(ranking.entries[1].n, 5u);
+  EXPECT_NEAR(*ranking.entries[1].rho, 1.0, 1e-12);
+  EXPECT_LT(std::fabs(*ranking.entries[0].rho), 0.9);
+}
+
 }  // namespace
 }  // namespace touchdown::post

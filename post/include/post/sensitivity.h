@@ -47,9 +47,15 @@ struct NamedColumn {
 };
 
 /// Ranking of every parameter against one outcome.
+/// Fewest finite pairs for a parameter to rank among the others (the Fisher-z interval's validity,
+/// n >= 10, file comment); parameters with fewer rank after them, still by |rho|.
+inline constexpr std::size_t kMinRankedPairs = 10;
+
 struct SensitivityRanking {
   std::string outcome;                   ///< outcome name (with unit suffix, e.g. "miss_distance_m")
-  std::vector<RankCorrelation> entries;  ///< sorted by |rho| descending; null rho last, ties by name
+  /// sorted by |rho| descending, those with n < kMinRankedPairs after the others; null rho last,
+  /// ties by name
+  std::vector<RankCorrelation> entries;
   std::vector<std::string> warnings;     ///< e.g. constant columns, too few pairs
 };
 
