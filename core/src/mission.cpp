@@ -10,6 +10,7 @@
 #include "core/fast_geodesy.h"
 #include "core/flight.h"
 #include "core/grid_fins.h"
+#include "core/lateral_force_inversion.h"
 #include "core/landing_legs.h"
 #include "core/mass_model.h"
 #include "core/nav_filter.h"
@@ -1412,17 +1413,8 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
         const double need_m2 = a_mag * mass_kg / qbar;
         const bool fins_out_now = fins_active[ui] != 0;
         const int d_max = std::min(kLiftTiltDeg, static_cast<int>(m.descent.tilt_max_rad * kRadToDeg));
-        double deg = 0.0, f_prev = 0.0;
-        for (int d = 1; d <= d_max; ++d) {
-          const double f = -lift_area_m2(mach, d, cg.x(), fins_out_now);
-          if (f >= need_m2) {
-            deg = (d - 1) + (need_m2 - f_prev) / std::max(f - f_prev, 1e-9);
-            break;
-          }
-          if (f <= f_prev) break;  // past the peak: hold the peak
-          deg = d;
-          f_prev = f;
-        }
+        const double deg = gnc::tilt_on_rising_branch_deg(
+            [&](int d) { return -lift_area_m2(mach, d, cg.x(), fins_out_now); }, d_max, need_m2);
         tilt = deg * std::numbers::pi / 180.0;
         lean = -a_cmd_E / a_mag;  // engine end away from the wanted force: nose toward it
       }
@@ -1502,26 +1494,11 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
         const double need_n = f_perp.norm();
         if (need_n > 1e-3 * thrust_n) {
           const bool fins_out_now = fins_active[ui] != 0;
-          auto force = [&](int deg) {
-            return thrust_n * std::sin(deg * std::numbers::pi / 180.0) - qbar * lift_area_m2(mach, deg, cg.x(), fins_out_now);
-          };
-          double deg = 0.0, f_prev = 0.0;
-          bool found = false;
-          for (int d = 1; d <= kLiftTiltDeg; ++d) {
-            const double f = force(d);
-            if (f >= need_n) {
-              deg = (d - 1) + (need_n - f_prev) / std::max(f - f_prev, 1e-9);
-              found = true;
-              break;
-            }
-            if (f < f_prev) {  // past the peak: the most this side gives
-              deg = d - 1;
-              found = true;
-              break;
-            }
-            f_prev = f;
-          }
-          if (!found) deg = kLiftTiltDeg;
+          const double deg = gnc::tilt_on_rising_branch_deg(
+              [&](int d) {
+                return thrust_n * std::sin(d * std::numbers::pi / 180.0) - qbar * lift_area_m2(mach, d, cg.x(), fins_out_now);
+              },
+              kLiftTiltDeg, need_n);
           const double th = deg * std::numbers::pi / 180.0;
           d_E = retro * std::cos(th) + (f_perp / need_n) * std::sin(th);
         }

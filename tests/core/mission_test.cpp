@@ -129,6 +129,28 @@ TEST(Mission, NominalTimelineAndLoads) {
   EXPECT_TRUE(entry_logged);
 }
 
+TEST(Mission, DescentPredictorForeseesWhereAnUnsteeredBoosterComesDown) {
+  // The entry burn aims the predictor's landing point (rotating Earth, drag of body and fins with
+  // the in-flight drag scale, the landing burn as a gravity turn). With the grid-fin steering off
+  // the booster falls 23 km from the end of that burn on its own: it must come down within 150 m
+  // (0.7 % of the fall) of the target the prediction put within metres of it.
+  MissionConfig m = load_mission(source("data/missions/asds.toml"));
+  m.descent.zem_gain = 0.0;
+  MissionBatch batch(m, {LaneInputs{}});
+  batch.run();
+  const MissionRecord& r = batch.record(0);
+  double predicted_miss_m = -1.0;
+  for (const std::string& line : r.event_notes) {
+    const auto m_at = line.find("predicted miss ");
+    if (line.find("entry_burn_end") != std::string::npos && m_at != std::string::npos)
+      predicted_miss_m = std::stod(line.substr(m_at + 15));
+  }
+  ASSERT_GE(predicted_miss_m, 0.0);
+  EXPECT_LT(predicted_miss_m, 30.0);
+  ASSERT_TRUE(r.touched_down) << to_string(r.outcome) << ": " << r.reason;
+  EXPECT_LT(r.touchdown.miss_m, 150.0);
+}
+
 /// Distance [m] of the last trajectory point from the ascent plane (the great circle through the
 /// first point along local east: the drone-ship mission's azimuth is 90 deg).
 double cross_track_at_end_m(const TrajectoryRecorder& tr) {
