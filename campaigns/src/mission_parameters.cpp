@@ -91,6 +91,10 @@ std::vector<Entry> entries(const core::MissionConfig& mission) {
              {-kInf, kInf, true, true, "a direction must be finite"}),
       scalar("wind_veer_rad", "rad", 0.0, "surface wind direction minus jet direction (turning with height)",
              {-kPi, kPi, false, false, "a veer angle must be in [-pi, pi]"}),
+      scalar("wind_forecast_error_north_mps", "m/s", 0.0, "error of the GNC's wind forecast, north component, every altitude",
+             {-50.0, 50.0, false, false, "a forecast error must be in [-50, 50] m/s"}),
+      scalar("wind_forecast_error_east_mps", "m/s", 0.0, "error of the GNC's wind forecast, east component, every altitude",
+             {-50.0, 50.0, false, false, "a forecast error must be in [-50, 50] m/s"}),
       scalar("target_offset_north_m", "m", 0.0, "true target (deck) position north of the nominal target",
              {-kInf, kInf, true, true, "an offset must be finite"}),
       scalar("target_offset_east_m", "m", 0.0, "true target (deck) position east of the nominal target",
@@ -277,6 +281,8 @@ MissionDispersions::MissionDispersions(const core::MissionConfig& mission, const
   c_wind_alt_ = sampler_.column_index("wind_jet_altitude_m");
   c_wind_dir_ = sampler_.column_index("wind_jet_direction_rad");
   c_wind_veer_ = sampler_.column_index("wind_veer_rad");
+  c_forecast_n_ = sampler_.column_index("wind_forecast_error_north_mps");
+  c_forecast_e_ = sampler_.column_index("wind_forecast_error_east_mps");
   c_target_n_ = sampler_.column_index("target_offset_north_m");
   c_target_e_ = sampler_.column_index("target_offset_east_m");
   const auto& cols = sampler_.columns();
@@ -333,6 +339,7 @@ core::LaneInputs MissionDispersions::lane_inputs(std::uint64_t i_run, std::span<
   in.density_scale = x[c_density_];
   in.cm_scale = x[c_cm_];
   in.grid_fin_scale = x[c_fin_];
+  in.wind_forecast_error_N_mps = Eigen::Vector3d(x[c_forecast_n_], x[c_forecast_e_], 0.0);
   if (has_wind_) {
     in.has_wind = true;
     in.wind = wind_profile_from_parameters(

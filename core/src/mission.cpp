@@ -186,6 +186,7 @@ struct MissionBatch::Impl {
   std::vector<double> meco_planned_t;     ///< [s] interpolated range-cutoff time
   /// Wind profile the GNC's predictor assumes for each lane (null: calm; DescentConfig::wind_forecast).
   std::vector<const WindProfile*> forecast_wind;
+  std::vector<WindProfile> forecast_profiles;  ///< per lane: the flown profile plus the forecast error
   /// Non-gravitational, non-thrust acceleration sensed in the landing burn (G axes, filtered).
   std::vector<Vec3> a_ext_sensed_G;
   std::vector<Vec3> boostback_dir_E;      ///< horizontal thrust direction of the boostback (last solve)
@@ -375,6 +376,7 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   boostback_dir_E.assign(unp, Vec3::Zero());
   a_ext_sensed_G.assign(unp, Vec3(kNaN, kNaN, kNaN));
   forecast_wind.assign(unp, nullptr);
+  forecast_profiles.assign(unp, WindProfile::calm());
   boostback_cut_t.assign(unp, std::numeric_limits<double>::infinity());
   next_failure.assign(unp, 0);
   failures.resize(unp);
@@ -427,7 +429,11 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
     dyn->cm_scale()[i] = li.cm_scale;
     if (fins) fins->coefficient_scale()[i] = li.grid_fin_scale;
     if (li.has_wind) dyn->set_lane_wind(i, li.wind);
-    forecast_wind[ui] = !m.descent.wind_forecast ? nullptr : li.has_wind ? &li.wind : &m.environment.wind;
+    if (m.descent.wind_forecast) {
+      forecast_profiles[ui] = li.has_wind ? li.wind : m.environment.wind;
+      for (Vec3& w : forecast_profiles[ui].v_wind_N_mps) w += li.wind_forecast_error_N_mps;
+      forecast_wind[ui] = &forecast_profiles[ui];
+    }
     p_deck_E[ui] = p_target_E + R_EG * Vec3(li.target_offset_north_m, li.target_offset_east_m, 0.0);
     failures[ui] = m.failures;
     failures[ui].insert(failures[ui].end(), li.failures.begin(), li.failures.end());

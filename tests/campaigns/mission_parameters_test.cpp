@@ -110,6 +110,10 @@ max = 0.9
 distribution = "uniform"
 min = 1.1
 max = 1.2
+[dispersions.wind_forecast_error_east_mps]
+distribution = "uniform"
+min = 2.0
+max = 3.0
 [events.eo]
 kind = "engine_failure"
 probability = 1.0
@@ -135,6 +139,10 @@ duration_s = [0.5, 1.0]
   EXPECT_LE(in.cm_scale, 0.9);
   EXPECT_EQ(in.grid_fin_scale, draws[d.sampler().column_index("grid_fin_scale")]);
   EXPECT_GE(in.grid_fin_scale, 1.1);
+  EXPECT_EQ(in.wind_forecast_error_N_mps.x(), 0.0);  // not dispersed: nominal 0
+  EXPECT_EQ(in.wind_forecast_error_N_mps.y(), draws[d.sampler().column_index("wind_forecast_error_east_mps")]);
+  EXPECT_GE(in.wind_forecast_error_N_mps.y(), 2.0);
+  EXPECT_EQ(in.wind_forecast_error_N_mps.z(), 0.0);
   ASSERT_EQ(in.failures.size(), 1u);
   EXPECT_EQ(in.failures[0].engine, static_cast<int>(draws[d.sampler().column_index("eo.engine")]));
   EXPECT_GE(in.failures[0].t_s, 3.0);

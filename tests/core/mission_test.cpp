@@ -151,6 +151,25 @@ TEST(Mission, DescentPredictorForeseesWhereAnUnsteeredBoosterComesDown) {
   EXPECT_LT(r.touchdown.miss_m, 150.0);
 }
 
+TEST(Mission, TheWindForecastErrorReachesTheGuidance) {
+  // Two lanes fly the same 15 m/s wind from the west; one lane's forecast is off by 4 m/s
+  // northward. The error moves where guidance thinks the booster drifts, so the touchdowns differ;
+  // the range cutoff, which predicts along the track, cuts within a GNC step of the other.
+  const MissionConfig m = load_mission(source("data/missions/asds.toml"));
+  LaneInputs exact;
+  exact.has_wind = true;
+  exact.wind = WindProfile::steady(Eigen::Vector3d(0.0, 15.0, 0.0));
+  LaneInputs off = exact;
+  off.wind_forecast_error_N_mps = Eigen::Vector3d(4.0, 0.0, 0.0);
+  MissionBatch batch(m, {exact, off});
+  batch.run();
+  const MissionRecord& a = batch.record(0);
+  const MissionRecord& b = batch.record(1);
+  EXPECT_NEAR(event_time(a, MissionEvent::meco), event_time(b, MissionEvent::meco), 0.021);
+  ASSERT_TRUE(a.touched_down && b.touched_down) << a.reason << " / " << b.reason;
+  EXPECT_GT(std::hypot(a.touchdown_north_m - b.touchdown_north_m, a.touchdown_east_m - b.touchdown_east_m), 0.05);
+}
+
 /// Distance [m] of the last trajectory point from the ascent plane (the great circle through the
 /// first point along local east: the drone-ship mission's azimuth is 90 deg).
 double cross_track_at_end_m(const TrajectoryRecorder& tr) {

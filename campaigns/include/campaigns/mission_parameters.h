@@ -25,6 +25,7 @@
 /// | wind_jet_direction_rad            | rad | 3 pi / 2 (from the west) | wind |
 /// | wind_veer_rad                     | rad | 0 | wind |
 /// | target_offset_north_m, target_offset_east_m | m | 0 | target_offset_* |
+/// | wind_forecast_error_north_mps, wind_forecast_error_east_mps | m/s | 0 | wind_forecast_error_N_mps |
 ///
 /// Engine thrust: the Merlin-like engine model's momentum thrust is mdot * v_e, so a thrust scale
 /// T and an Isp (exhaust velocity) scale I are flown as a mass-flow scale T / I and an exhaust
@@ -145,7 +146,7 @@ class MissionDispersions {
   std::vector<std::string> result_names_;
   // Column of each parameter's first element.
   std::size_t c_thrust_ = 0, c_isp_ = 0, c_mis_pitch_ = 0, c_mis_yaw_ = 0, c_dry_ = 0, c_prop_ = 0, c_cg_y_ = 0,
-              c_cg_z_ = 0, c_inertia_ = 0, c_ca_ = 0, c_cn_ = 0, c_density_ = 0, c_cm_ = 0, c_fin_ = 0, c_wind_surface_ = 0, c_wind_jet_ = 0,
+              c_cg_z_ = 0, c_inertia_ = 0, c_ca_ = 0, c_cn_ = 0, c_density_ = 0, c_cm_ = 0, c_fin_ = 0, c_forecast_n_ = 0, c_forecast_e_ = 0, c_wind_surface_ = 0, c_wind_jet_ = 0,
               c_wind_alt_ = 0, c_wind_dir_ = 0, c_wind_veer_ = 0, c_target_n_ = 0, c_target_e_ = 0;
   bool has_wind_ = false;
   struct FailureColumns {

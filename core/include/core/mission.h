@@ -76,6 +76,9 @@ struct LaneInputs {
   double grid_fin_scale = 1;  ///< grid-fin force coefficients
   bool has_wind = false;
   WindProfile wind;                   ///< this run's wind (when has_wind)
+  /// [m/s] NED error of the day-of-launch wind forecast the GNC flies with
+  /// (DescentConfig::wind_forecast): added to the flown profile at every altitude.
+  Eigen::Vector3d wind_forecast_error_N_mps = Eigen::Vector3d::Zero();
   double target_offset_north_m = 0, target_offset_east_m = 0;  ///< [m] true target (deck) offset from the nominal
   std::vector<EngineFailure> failures;       ///< in addition to the mission's
   std::vector<GnssDropout> gnss_dropouts;    ///< in addition to the mission's
