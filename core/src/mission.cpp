@@ -177,7 +177,6 @@ struct MissionBatch::Impl {
   std::vector<std::uint8_t> out_of_propellant;
   std::vector<double> last_predict_t;
   std::vector<Vec3> predicted_impact_E;
-  std::vector<Vec3> predicted_vel_E;
   std::vector<double> predicted_tof_s;
   /// Drag scale estimated in flight: measured specific force over the predictor's drag model while
   /// the engines are off (corrects the predictions for C_A, density and head-wind errors).
@@ -263,13 +262,12 @@ struct MissionBatch::Impl {
   void finish(int i, double t, Outcome outcome, const std::string& reason);
   void event(int i, MissionEvent e, double t, const std::string& note = "");
   void record_row(int i, double t);
-  /// Point-mass prediction to the altitude `stop_alt_m` (ellipsoid): position, velocity and time.
+  /// Point-mass prediction to the altitude `stop_alt_m` (ellipsoid): position and time.
   /// With `with_landing_burn`, the landing burn is flown too (lit when stopping at the throttle
   /// planned by the ignition predictor needs all of it; thrust against the velocity, a gravity-turn
   /// descent) and the prediction ends where it stops or reaches `stop_alt_m`.
   bool predict_impact(int i, const PointState& s0, bool with_entry_burn, Vec3& impact_E, double& tof_s,
-                      double stop_alt_m, Vec3* v_end_E = nullptr, bool with_landing_burn = false,
-                      double lit_throttle = -1.0) const;
+                      double stop_alt_m, bool with_landing_burn = false, double lit_throttle = -1.0) const;
 };
 
 MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> lanes, MissionOptions opts)
@@ -368,7 +366,6 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   out_of_propellant.assign(unp, 0);
   last_predict_t.assign(unp, -1e9);
   predicted_impact_E.assign(unp, Vec3::Zero());
-  predicted_vel_E.assign(unp, Vec3::Zero());
   predicted_tof_s.assign(unp, kNaN);
   drag_scale.assign(unp, 1.0);
   last_range_past_m.assign(unp, kNaN);
@@ -590,7 +587,7 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h) {
 }
 
 bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_entry_burn, Vec3& impact_E,
-                                        double& tof_s, double stop_alt_m, Vec3* v_end_E, bool with_landing_burn,
+                                        double& tof_s, double stop_alt_m, bool with_landing_burn,
                                         double lit_throttle) const {
   // Point mass over the rotating Earth: gravity, Coriolis and centrifugal terms, drag C_D A (engine
   // first) with US76 density, and optionally the planned entry burn (retrograde, full thrust of its
@@ -650,7 +647,6 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
       if (landing && sink < 1.0) {
         impact_E = s.p_E_m;
         tof_s = t;
-        if (v_end_E) *v_end_E = s.v_E_mps;
         return true;
       }
     }
@@ -692,7 +688,6 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
       const double f = (alt0 - stop_alt) / std::max(alt0 - alt_next, 1e-9);
       impact_E = s.p_E_m + f * (p_next - s.p_E_m);
       tof_s = t + f * h;
-      if (v_end_E) *v_end_E = s.v_E_mps + f * (v_next - s.v_E_mps);
       return true;
     }
     s.p_E_m = p_next;
@@ -1094,7 +1089,7 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
     last_predict_t[ui] = t;
     Vec3 impact;
     double tof;
-    if (predict_impact(i, PointState{p, v, mass_kg}, with_entry, impact, tof, m.target.alt_m + h_td, nullptr, true)) {
+    if (predict_impact(i, PointState{p, v, mass_kg}, with_entry, impact, tof, m.target.alt_m + h_td, true)) {
       predicted_impact_E[ui] = impact;
       predicted_tof_s[ui] = tof;
     } else {
@@ -1302,9 +1297,9 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
         Vec3 impact, impact_e, impact_n;
         double tof = 0, tof_e = 0, tof_n = 0;
         const Vec3 east_h = unit_or(horizontal(east_E), east_E), north_h = unit_or(horizontal(north_E), north_E);
-        const bool ok = predict_impact(i, PointState{p, v, mass_kg}, true, impact, tof, m.target.alt_m + h_td, nullptr, true) &&
-                        predict_impact(i, PointState{p, v + east_h, mass_kg}, true, impact_e, tof_e, m.target.alt_m + h_td, nullptr, true) &&
-                        predict_impact(i, PointState{p, v + north_h, mass_kg}, true, impact_n, tof_n, m.target.alt_m + h_td, nullptr, true);
+        const bool ok = predict_impact(i, PointState{p, v, mass_kg}, true, impact, tof, m.target.alt_m + h_td, true) &&
+                        predict_impact(i, PointState{p, v + east_h, mass_kg}, true, impact_e, tof_e, m.target.alt_m + h_td, true) &&
+                        predict_impact(i, PointState{p, v + north_h, mass_kg}, true, impact_n, tof_n, m.target.alt_m + h_td, true);
         if (ok) {
           predicted_impact_E[ui] = impact;
           const Vec3 miss_E = horizontal(p_target_E - impact);
@@ -1368,19 +1363,18 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       const double thrust_max = engines->full_thrust_n(lb.engine, i, 101325.0);
       const double flow_max = veh.engines.engine.mass_flow_max_kgps;
       constexpr double kHandover_m = 10000.0;  // below: the ignition predictor (troposphere model)
-      // Steer the predicted ballistic impact point (rotating Earth, drag from the aero table, no
-      // lateral force) onto the target: ZEM-only guidance a = 3 ZEM / t_go^2 (the optimal constant-
-      // gain law for a zero terminal miss with free terminal velocity; Zarchan, Tactical and
-      // Strategic Missile Guidance, 6th ed., ch. 8), re-predicted every 0.5 s. The terminal
-      // horizontal velocity is left free: a drag-dominated fall is near vertical at the end, and
-      // the landing burn nulls what is left (its divert covers tens of m/s).
+      // Steer the predicted landing point (rotating Earth, drag of body and fins with the estimated
+      // drag scale and the wind forecast, no lateral force, the landing burn as a gravity turn)
+      // onto the target: ZEM-only guidance a = N ZEM / t_go^2 (N = 3 is the optimal constant gain
+      // for a zero terminal miss with free terminal velocity; Zarchan, Tactical and Strategic
+      // Missile Guidance, 6th ed., ch. 8), re-predicted every 0.5 s. The terminal horizontal
+      // velocity is left free: the gravity-turn burn nulls it with the vertical.
       if (t - last_predict_t[ui] >= 0.5 - 1e-9) {
         last_predict_t[ui] = t;
-        Vec3 r_f, v_f;
+        Vec3 r_f;
         double tof;
-        if (predict_impact(i, PointState{p, v, mass_kg}, false, r_f, tof, m.target.alt_m + h_td, &v_f, true)) {
+        if (predict_impact(i, PointState{p, v, mass_kg}, false, r_f, tof, m.target.alt_m + h_td, true)) {
           predicted_impact_E[ui] = r_f;
-          predicted_vel_E[ui] = v_f;
           predicted_tof_s[ui] = tof;
         } else {
           predicted_tof_s[ui] = kNaN;
@@ -1468,7 +1462,7 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
           last_predict_t[ui] = t;
           Vec3 r_f;
           double tof;
-          if (predict_impact(i, PointState{p, v, mass_kg}, false, r_f, tof, m.target.alt_m + h_td, nullptr, true, cmd.throttle))
+          if (predict_impact(i, PointState{p, v, mass_kg}, false, r_f, tof, m.target.alt_m + h_td, true, cmd.throttle))
             predicted_impact_E[ui] = r_f;
         }
         const Vec3 miss = horizontal(p_target_E - predicted_impact_E[ui]);
