@@ -50,8 +50,9 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
   const std::string vehicle = (source("data/vehicles/booster.toml")).string();
   const std::string text = "name = \"bad\"\nvehicle = \"" + vehicle +
                            "\"\n[launch]\nlat_deg = 95.0\nlon_deg = -80.0\n[target]\nlat_deg = 28.0\nlon_deg = -80.0\n"
-                           "[ascent]\nqbar_limit_pa = -5.0\nmeco_propellant_kg = 1e4\nbogus_key = 1\n"
-                           "[entry_burn]\nengines = [1, 12]\n[[failures]]\nengine = 3\n";
+                           "[ascent]\nqbar_limit_pa = -5.0\nmeco_propellant_kg = 1e4\nbogus_key = 1\ncross_track_max_deg = 12.0\n"
+                           "[entry_burn]\nengines = [1, 12]\n[descent]\nzem_gain = -1.0\nwind_forecast = \"yes\"\n"
+                           "[landing_burn]\nsensed_disturbance = 1\ngravity_turn_height_m = -10.0\n[[failures]]\nengine = 3\n";
   try {
     (void)parse_mission(text, "bad.toml", source("data/missions"));
     FAIL() << "expected InputError";
@@ -63,6 +64,13 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
     EXPECT_NE(what.find("bogus_key"), std::string::npos) << what;
     EXPECT_NE(what.find("entry_burn.engines"), std::string::npos) << what;
     EXPECT_NE(what.find("failures[0].t_s"), std::string::npos) << what;
+    // Keys added in session 3: ranges and booleans are checked like the others.
+    EXPECT_NE(what.find("ascent.cross_track_max_deg"), std::string::npos) << what;
+    EXPECT_NE(what.find("in [0, 10] deg"), std::string::npos) << what;
+    EXPECT_NE(what.find("descent.zem_gain"), std::string::npos) << what;
+    EXPECT_NE(what.find("descent.wind_forecast"), std::string::npos) << what;
+    EXPECT_NE(what.find("landing_burn.sensed_disturbance"), std::string::npos) << what;
+    EXPECT_NE(what.find("landing_burn.gravity_turn_height_m"), std::string::npos) << what;
   }
 }
 
