@@ -1,0 +1,213 @@
+#include "core/simd_math.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <numbers>
+#include <random>
+#include <vector>
+
+namespace touchdown::core {
+namespace {
+
+namespace sm = simd_math;
+constexpr double kPi = std::numbers::pi;
+// The header's bound: within 2 ulp of glibc (glibc is within 1 ulp of the exact value, the kernels
+// within about 1 ulp: reduction carried to ~2^-100, polynomial error < 0.03 ulp, two roundings).
+constexpr double kMaxUlp = 2.0;
+constexpr double kMaxReducibleArg_rad = 0x1p20 * kPi / 2;  // the range of the exact reduction
+
+/// |a - b| in units of the last place of b (the reference), for finite b.
+double ulp_error(double a, double b) {
+  const double ab = std::fabs(b);
+  const double ulp = ab == 0.0 ? std::numeric_limits<double>::denorm_min()
+                               : std::nextafter(ab, std::numeric_limits<double>::infinity()) - ab;
+  return std::fabs(a - b) / ulp;
+}
+
+struct Worst {
+  double ulp = 0.0, arg = 0.0;
+  void add(double err, double x) {
+    if (!(err <= ulp)) {
+      ulp = err;
+      arg = x;
+    }
+  }
+};
+
+void check_sincos(double x, Worst& ws, Worst& wc) {
+  double s, c;
+  sm::sincos(x, s, c);
+  ws.add(ulp_error(s, std::sin(x)), x);
+  wc.add(ulp_error(c, std::cos(x)), x);
+  EXPECT_EQ(sm::sin(x), s);
+  EXPECT_EQ(sm::cos(x), c);
+}
+
+TEST(SimdMath, SinCosWithin2UlpOfLibmOnDenseGridOverTwoTurns) {
+  Worst ws, wc;
+  constexpr int kN = 200001;
+  for (int i = 0; i < kN; ++i) check_sincos(-2 * kPi + 4 * kPi * i / (kN - 1), ws, wc);
+  std::printf("[-2pi, 2pi]: worst sin %.3f ulp at %.17g, cos %.3f ulp at %.17g\n", ws.ulp, ws.arg, wc.ulp, wc.arg);
+  EXPECT_LE(ws.ulp, kMaxUlp);
+  EXPECT_LE(wc.ulp, kMaxUlp);
+}
+
+TEST(SimdMath, SinCosWithin2UlpOfLibmForRandomArgumentsUpToTheReductionLimit) {
+  std::mt19937_64 gen(20261213);
+  std::uniform_real_distribution<double> log_mag(-30.0, std::log2(kMaxReducibleArg_rad));
+  Worst ws, wc;
+  for (int i = 0; i < 200000; ++i) {
+    const double x = (i % 2 ? -1.0 : 1.0) * std::exp2(log_mag(gen));
+    check_sincos(x, ws, wc);
+  }
+  std::printf("|x| in [2^-30, 2^20 pi/2]: worst sin %.3f ulp at %.17g, cos %.3f ulp at %.17g\n", ws.ulp, ws.arg,
+              wc.ulp, wc.arg);
+  EXPECT_LE(ws.ulp, kMaxUlp);
+  EXPECT_LE(wc.ulp, kMaxUlp);
+}
+
+TEST(SimdMath, SinCosKeepRelativeAccuracyNextToMultiplesOfHalfPi) {
+  // Where sin or cos is small the result's ulp is tiny, so this tests the reduction (a reduction
+  // to 53 bits only would be off by millions of ulp here).
+  Worst ws, wc;
+  for (double k : {1.0, 2.0, 3.0, 4.0, 7.0, 100.0, 1001.0, 65536.0, 1e5 + 3.0, 1e6 + 1.0}) {
+    double x = k * (kPi / 2);
+    for (int j = 0; j < 8; ++j) x = std::nextafter(x, 0.0);
+    for (int j = 0; j < 16; ++j, x = std::nextafter(x, 1e300)) {
+      check_sincos(x, ws, wc);
+      check_sincos(-x, ws, wc);
+    }
+  }
+  std::printf("next to k pi/2: worst sin %.3f ulp at %.17g, cos %.3f ulp at %.17g\n", ws.ulp, ws.arg, wc.ulp, wc.arg);
+  EXPECT_LE(ws.ulp, kMaxUlp);
+  EXPECT_LE(wc.ulp, kMaxUlp);
+}
+
+TEST(SimdMath, SinCosOfZeroTinyAndNonFiniteArguments) {
+  double s, c;
+  sm::sincos(0.0, s, c);
+  EXPECT_EQ(s, 0.0);
+  EXPECT_EQ(c, 1.0);
+  for (double x : {1e-300, -1e-300, 4.9e-324, 1e-20, -3e-9}) {
+    sm::sincos(x, s, c);
+    EXPECT_EQ(s, x) << x;  // sin x = x - x^3/6 rounds to x
+    EXPECT_EQ(c, 1.0) << x;
+  }
+  for (double x : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+                   -std::numeric_limits<double>::infinity()}) {
+    sm::sincos(x, s, c);
+    EXPECT_TRUE(std::isnan(s)) << x;
+    EXPECT_TRUE(std::isnan(c)) << x;
+  }
+}
+
+TEST(SimdMath, Atan2Within2UlpOfLibmForRandomPointsOfAllMagnitudes) {
+  std::mt19937_64 gen(7);
+  std::uniform_real_distribution<double> angle(-kPi, kPi), log_r(-300.0, 300.0), log_ratio(-60.0, 60.0);
+  Worst w;
+  for (int i = 0; i < 200000; ++i) {
+    double y, x;
+    if (i % 4 == 3) {  // very flat or very steep: tests the small-t end and the swap
+      const double r = std::exp2(log_r(gen) * 0.5);
+      x = (i % 8 == 3 ? -r : r);
+      y = r * std::exp2(log_ratio(gen)) * (i % 16 < 8 ? 1.0 : -1.0);
+    } else {
+      const double r = std::exp2(log_r(gen)), a = angle(gen);
+      y = r * std::sin(a);
+      x = r * std::cos(a);
+    }
+    w.add(ulp_error(sm::atan2(y, x), std::atan2(y, x)), y / x);
+  }
+  std::printf("atan2 random: worst %.3f ulp at y/x = %.17g\n", w.ulp, w.arg);
+  EXPECT_LE(w.ulp, kMaxUlp);
+}
+
+TEST(SimdMath, Atan2Within2UlpAcrossTheOctantAndFoldBoundaries) {
+  // Dense in angle, so every branch of the reduction (t = tan(pi/8) fold, 45 deg swap, the
+  // half-planes) is crossed many times, and exactly on the boundaries (|y| = |x|, y or x = 0).
+  Worst w;
+  constexpr int kN = 400000;
+  for (int i = 0; i <= kN; ++i) {
+    const double a = -kPi + 2 * kPi * i / kN;
+    const double y = 3.7 * std::sin(a), x = 3.7 * std::cos(a);
+    w.add(ulp_error(sm::atan2(y, x), std::atan2(y, x)), a);
+  }
+  const double tan_pi8 = std::tan(kPi / 8);
+  for (double t = tan_pi8 * (1 - 1e-12); t < tan_pi8 * (1 + 1e-12); t = std::nextafter(t, 1.0)) {
+    for (double sy : {1.0, -1.0})
+      for (double sx : {1.0, -1.0}) {
+        w.add(ulp_error(sm::atan2(sy * t, sx), std::atan2(sy * t, sx)), t);
+        w.add(ulp_error(sm::atan2(sy, sx * t), std::atan2(sy, sx * t)), t);
+      }
+  }
+  for (double v : {1.0, 1e-300, 1e300, 3.0}) {
+    for (double sy : {1.0, -1.0})
+      for (double sx : {1.0, -1.0}) {
+        EXPECT_LE(ulp_error(sm::atan2(sy * v, sx * v), std::atan2(sy * v, sx * v)), kMaxUlp) << sy << " " << sx;
+        EXPECT_LE(ulp_error(sm::atan2(sy * v, 0.0), std::atan2(sy * v, 0.0)), kMaxUlp);
+        EXPECT_LE(ulp_error(sm::atan2(sy * v, -0.0), std::atan2(sy * v, -0.0)), kMaxUlp);
+        EXPECT_LE(ulp_error(sm::atan2(0.0, sx * v), std::atan2(0.0, sx * v)), kMaxUlp);
+      }
+  }
+  std::printf("atan2 across octants: worst %.3f ulp at %.17g\n", w.ulp, w.arg);
+  EXPECT_LE(w.ulp, kMaxUlp);
+}
+
+TEST(SimdMath, Atan2SignedZerosInfinitiesAndNaNAsLibm) {
+  const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+  for (double y : {0.0, -0.0})
+    for (double x : {0.0, -0.0, 2.0, -2.0}) {
+      const double got = sm::atan2(y, x), want = std::atan2(y, x);
+      EXPECT_EQ(got, want) << y << " " << x;
+      EXPECT_EQ(std::signbit(got), std::signbit(want)) << y << " " << x;
+    }
+  EXPECT_DOUBLE_EQ(sm::atan2(inf, 1.0), kPi / 2);
+  EXPECT_DOUBLE_EQ(sm::atan2(-inf, -1.0), -kPi / 2);
+  EXPECT_EQ(sm::atan2(1.0, inf), 0.0);
+  EXPECT_DOUBLE_EQ(sm::atan2(1.0, -inf), kPi);
+  EXPECT_TRUE(std::isnan(sm::atan2(nan, 1.0)));
+  EXPECT_TRUE(std::isnan(sm::atan2(1.0, nan)));
+  EXPECT_TRUE(std::isnan(sm::atan2(nan, 0.0)));
+  EXPECT_TRUE(std::isnan(sm::atan2(0.0, nan)));
+  EXPECT_TRUE(std::isnan(sm::atan2(nan, nan)));
+}
+
+// Scalar reference calls that the compiler cannot fold into the vector loop below.
+[[gnu::noinline]] void scalar_sincos(double x, double& s, double& c) { sm::sincos(x, s, c); }
+[[gnu::noinline]] double scalar_atan2(double y, double x) { return sm::atan2(y, x); }
+
+TEST(SimdMath, VectorisedLaneLoopMatchesScalarCallsBitForBit) {
+  // Lane loops call these functions under `omp simd`: every lane must get the scalar result, so a
+  // flight does not depend on its batch or its position in it.
+  constexpr int kN = 1003;  // not a multiple of the vector width: exercises the remainder too
+  std::vector<double> x(kN), y(kN), s(kN), c(kN), a(kN);
+  std::mt19937_64 gen(3);
+  std::uniform_real_distribution<double> u(-40.0, 40.0);
+  for (int i = 0; i < kN; ++i) {
+    x[i] = u(gen);
+    y[i] = u(gen);
+  }
+  double* __restrict ps = s.data();
+  double* __restrict pc = c.data();
+  double* __restrict pa = a.data();
+  const double* __restrict px = x.data();
+  const double* __restrict py = y.data();
+#pragma omp simd
+  for (int i = 0; i < kN; ++i) {
+    sm::sincos(px[i], ps[i], pc[i]);
+    pa[i] = sm::atan2(py[i], px[i]);
+  }
+  for (int i = 0; i < kN; ++i) {
+    double s1, c1;
+    scalar_sincos(x[i], s1, c1);
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(s[i]), std::bit_cast<std::uint64_t>(s1)) << i;
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(c[i]), std::bit_cast<std::uint64_t>(c1)) << i;
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(a[i]), std::bit_cast<std::uint64_t>(scalar_atan2(y[i], x[i]))) << i;
+  }
+}
+
+}  // namespace
+}  // namespace touchdown::core
