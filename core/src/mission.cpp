@@ -1320,7 +1320,12 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       const Vec3 miss = horizontal(p_target_E - predicted_impact_E[ui]);
       const double miss_m = miss.norm();
       d_E = unit_or(boostback_dir_E[ui], unit_or(miss, R_EB.col(0)));
-      if (miss_m < m.boostback.cutoff_miss_m || t >= boostback_cut_t[ui] || t_in_phase > m.boostback.max_duration_s) {
+      // The engines' tail-off (run level decaying with the shutdown time constant tau) still gives
+      // thrust x tau of impulse after the cut, and the cut lands on the GNC grid (half a period late
+      // on average): cut that much before the planned time.
+      const double cut_lead_s = veh.engines.engine.shutdown_time_constant_s + 0.5 * h_gnc;
+      if (miss_m < m.boostback.cutoff_miss_m || t + cut_lead_s >= boostback_cut_t[ui] ||
+          t_in_phase > m.boostback.max_duration_s) {
         set_engines(kNone, veh.engines.engine.throttle_min);
         std::ostringstream note;
         note << "predicted miss " << miss_m << " m at the last solve, " << std::max(boostback_cut_t[ui] - last_predict_t[ui], 0.0)
@@ -1341,7 +1346,15 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       if (steer.norm() > smax) steer *= smax / steer.norm();
       // Thrust opposite to the velocity, tilted so that the burn moves the impact point toward the target.
       d_E = unit_or(-v_hat + steer, -v_hat);
-      if (speed < m.entry_burn.end_speed_mps || t_in_phase > m.entry_burn.max_duration_s ||
+      // End speed reached after the tail-off: the run level decays with the shutdown time constant
+      // tau, so the burn goes on giving (thrust/mass) x tau of velocity change after the cut, plus
+      // half a GNC period on average for the cut to land on the GNC grid (12 m/s for three engines:
+      // at this speed ~150 m at the ground that the descent's fins cannot take back).
+      double entry_accel = 0;
+      for (int e : m.entry_burn.engines) entry_accel += engines->thrust_n(e, i, pres_pa) / mass_kg;
+      const double tail_off_mps =
+          entry_accel * (veh.engines.engine.shutdown_time_constant_s + 0.5 * h_gnc);
+      if (speed - tail_off_mps < m.entry_burn.end_speed_mps || t_in_phase > m.entry_burn.max_duration_s ||
           propellant_kg <= m.entry_burn.min_propellant_kg) {
         set_engines(kNone, veh.engines.engine.throttle_min);
         std::ostringstream s;
