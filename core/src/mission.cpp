@@ -1451,7 +1451,38 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
           const double th = engines->gimbal_pitch_rad(e)[i], ps = engines->gimbal_yaw_rad(e)[i];
           thrust_B += te * Vec3(std::cos(th) * std::cos(ps), -std::cos(th) * std::sin(ps), std::sin(th));
         }
-        const Vec3 sensed_G = R_EG.transpose() * (R_EB * (est.f_B_mps2 - thrust_B / mass_kg));
+        // The sensed force includes the body's and fins' lateral force at the present tilt to the
+        // airflow, which the tilt re-solve below adds for the tilt it picks: take the modelled one
+        // out, else it is counted twice (at 10-30 kPa the law then asks for more tilt, which makes
+        // more opposing force, and saturates; the disturbance left is the crossflow the forecast
+        // misses and the model's errors). The tilt is to the air-relative velocity the GNC believes
+        // (Earth-relative less the wind forecast): near the ground it differs from the tilt to the
+        // Earth-relative velocity by tens of degrees in a surface wind. Default campaign, 300 runs:
+        // 118 -> 133 landed, half the tip-overs.
+        Vec3 lift_E = Vec3::Zero();
+        Vec3 v_air = v;
+        if (const WindProfile* w = forecast_wind[ui]) {
+          const Vec3 w_N = w->at(alt);
+          v_air -= north_E * w_N.x() + east_E * w_N.y() - up_E * w_N.z();
+        }
+        const double airspeed = v_air.norm();
+        if (airspeed > 1.0) {
+          const Vec3 flow = v_air / airspeed;
+          const Vec3 engine_end = -R_EB.col(0);
+          const Vec3 lean_dir = engine_end - engine_end.dot(flow) * flow;
+          const double lean = lean_dir.norm();
+          const double deg = std::atan2(lean, engine_end.dot(flow)) * kRadToDeg;
+          if (lean > 1e-9 && deg < kLiftTiltDeg) {  // beyond the table's 30 deg: not modelled
+            const int d0 = static_cast<int>(deg);
+            const double f = deg - d0;
+            const bool fins_out_now = fins_active[ui] != 0;
+            const double mach_air = airspeed / a_sound;
+            const double area = (1.0 - f) * lift_area_m2(mach_air, d0, cg.x(), fins_out_now) +
+                                f * lift_area_m2(mach_air, d0 + 1, cg.x(), fins_out_now);
+            lift_E = 0.5 * rho * airspeed * airspeed * area * lean_dir / lean;
+          }
+        }
+        const Vec3 sensed_G = R_EG.transpose() * (R_EB * (est.f_B_mps2 - thrust_B / mass_kg) - lift_E / mass_kg);
         Vec3& filt = a_ext_sensed_G[ui];
         if (!filt.allFinite()) filt = a_ext_G;
         filt += std::min(h_gnc / 0.5, 1.0) * (sensed_G - filt);
