@@ -135,14 +135,24 @@ void landing_guidance_impl(const LandingGuidanceConfig& c, const LandingGuidance
     const bool gs_violated = r > std::max(h, 0.0) * cot_gs;
 
     // Tilt limit scheduled on height (tangent interpolated), then the thrust left for lateral.
+    // With schedule_bounds_divert_only the schedule bounds a + a_ext (the divert) and the sum is
+    // bounded by tilt_max; otherwise the schedule bounds the sum (kDivertOnly = 0 folds the
+    // disturbance term away, branch-free).
     const double frac = std::clamp((h - c.terminal_altitude_m) * inv_blend, 0.0, 1.0);
     const double tan_lim = tan_term + (tan_max - tan_term) * frac;
-    const double lat_lim = std::min(a_up * tan_lim, std::sqrt(std::max(a_max * a_max - a_up * a_up, 0.0)));
+    const double lat_thrust = std::sqrt(std::max(a_max * a_max - a_up * a_up, 0.0));
+    const double divert_only = c.schedule_bounds_divert_only ? 1.0 : 0.0;
+    const double dN = aN + divert_only * eN, dE = aE + divert_only * eE;  // divert part
+    const double d_lat = std::sqrt(dN * dN + dE * dE);
+    const double d_scale = std::min(1.0, std::min(a_up * tan_lim, lat_thrust) / std::max(d_lat, 1e-12));
+    aN = dN * d_scale - divert_only * eN;
+    aE = dE * d_scale - divert_only * eE;
+    const double lat_lim = std::min(a_up * (divert_only > 0.0 ? tan_max : tan_lim), lat_thrust);
     const double a_lat = std::sqrt(aN * aN + aE * aE);
     const double scale = std::min(1.0, lat_lim / std::max(a_lat, 1e-12));
     aN *= scale;
     aE *= scale;
-    const bool tilt_limited = scale < 1.0;
+    const bool tilt_limited = scale < 1.0 || d_scale < 1.0;
 
     double a_mag = std::sqrt(aN * aN + aE * aE + a_up * a_up);
     double throttle = std::clamp(a_mag * m / thrust, c.throttle_min, c.throttle_max);

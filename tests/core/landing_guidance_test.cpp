@@ -348,6 +348,40 @@ TEST(LandingGuidance, TiltLimitShrinksToTerminalValueNearTheGround) {
   EXPECT_NEAR(std::tan(mid.tilt_rad), tan_mid, 1e-9);
 }
 
+TEST(LandingGuidance, DivertOnlyScheduleLeansIntoASteadyDisturbanceNearTheGround) {
+  // 3 m above the touchdown point (sinking at 6 m/s: throttle above its minimum), over it and at
+  // rest horizontally, with a 0.5 m/s^2 cross wind pushing west: the terminal tilt limit (1 deg)
+  // alone cannot cancel it (a_up tan 1 deg ~ 0.27 m/s^2).
+  LandingGuidanceConfig cfg = default_guidance();
+  const double m = 28e3;
+  const Eigen::Vector3d wind(0.0, -0.5, 0.0);
+  const LandingCommand sum = landing_guidance_one(cfg, {0.0, 0.0, -3.0}, {0.0, 0.0, 6.0}, wind, m, kThrustSeaLevel_n);
+  EXPECT_LE(sum.tilt_rad, cfg.tilt_terminal_rad + 1e-12);
+  cfg.schedule_bounds_divert_only = true;
+  const LandingCommand lean = landing_guidance_one(cfg, {0.0, 0.0, -3.0}, {0.0, 0.0, 6.0}, wind, m, kThrustSeaLevel_n);
+  const double a_thrust = lean.throttle * kThrustSeaLevel_n / m;
+  EXPECT_NEAR(a_thrust * lean.u_thrust_G[1], 0.5, 1e-9);  // the thrust's east component cancels the wind
+  EXPECT_NEAR(lean.u_thrust_G[0], 0.0, 1e-12);
+  EXPECT_GT(lean.tilt_rad, 1.5 * cfg.tilt_terminal_rad);  // atan(0.5 / 15.7) = 1.8 deg
+  EXPECT_LT(lean.tilt_rad, cfg.tilt_max_rad);
+  // With a 30 m offset as well, only the divert (the part beyond the cancellation) is held to the
+  // terminal limit: lateral = cancellation + at most a_up tan(tilt_terminal) toward the target.
+  const LandingCommand both = landing_guidance_one(cfg, {30.0, 0.0, -3.0}, {0.0, 0.0, 6.0}, wind, m, kThrustSeaLevel_n);
+  const double a_b = both.throttle * kThrustSeaLevel_n / m;
+  const double a_up = -a_b * both.u_thrust_G[2];
+  EXPECT_NEAR(a_b * both.u_thrust_G[1], 0.5, 1e-9);
+  EXPECT_LT(a_b * both.u_thrust_G[0], 0.0);  // toward the target (north offset: accelerate south)
+  EXPECT_LE(-a_b * both.u_thrust_G[0], a_up * std::tan(cfg.tilt_terminal_rad) + 1e-9);
+  EXPECT_NE(both.flags & landing_flag::kTiltLimited, 0u);
+  // Far above the blend altitude the two settings give the same command.
+  LandingGuidanceConfig off = cfg;
+  off.schedule_bounds_divert_only = false;
+  const LandingCommand hi_on = landing_guidance_one(cfg, {30.0, 10.0, -800.0}, {2.0, 1.0, 80.0}, wind, m, kThrustSeaLevel_n);
+  const LandingCommand hi_off = landing_guidance_one(off, {30.0, 10.0, -800.0}, {2.0, 1.0, 80.0}, wind, m, kThrustSeaLevel_n);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(hi_on.u_thrust_G[k], hi_off.u_thrust_G[k], 1e-12);
+  EXPECT_NEAR(hi_on.throttle, hi_off.throttle, 1e-12);
+}
+
 TEST(LandingGuidance, GlideSlopeClipsOutwardLateralAcceleration) {
   LandingGuidanceConfig cfg = default_guidance();
   cfg.glide_slope_rad = 60.0 * kDeg;

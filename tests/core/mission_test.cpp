@@ -52,7 +52,8 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
                            "\"\n[launch]\nlat_deg = 95.0\nlon_deg = -80.0\n[target]\nlat_deg = 28.0\nlon_deg = -80.0\n"
                            "[ascent]\nqbar_limit_pa = -5.0\nmeco_propellant_kg = 1e4\nbogus_key = 1\ncross_track_max_deg = 12.0\n"
                            "[entry_burn]\nengines = [1, 12]\n[descent]\nzem_gain = -1.0\nwind_forecast = \"yes\"\n"
-                           "[landing_burn]\nsensed_disturbance = 1\ngravity_turn_height_m = -10.0\n[[failures]]\nengine = 3\n";
+                           "[landing_burn]\nsensed_disturbance = 1\ngravity_turn_height_m = -10.0\nschedule_bounds_divert_only = 0\n"
+                           "[[failures]]\nengine = 3\n";
   try {
     (void)parse_mission(text, "bad.toml", source("data/missions"));
     FAIL() << "expected InputError";
@@ -71,6 +72,7 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
     EXPECT_NE(what.find("descent.wind_forecast"), std::string::npos) << what;
     EXPECT_NE(what.find("landing_burn.sensed_disturbance"), std::string::npos) << what;
     EXPECT_NE(what.find("landing_burn.gravity_turn_height_m"), std::string::npos) << what;
+    EXPECT_NE(what.find("landing_burn.schedule_bounds_divert_only"), std::string::npos) << what;
   }
 }
 

@@ -80,6 +80,12 @@ struct LandingGuidanceConfig {
   double glide_slope_horizon_s = 2.0;   ///< [s] look-ahead of the glide-slope clip
   double drag_plan_weight = 0.5;        ///< [-] weight of the vertical a_ext in the plan (0.5: drag ~ s^2, see above)
   double min_height_m = 0.05;           ///< [m] floor of h in the t_go/a_net formulas (avoids 0/0 at touchdown)
+  /// true: the height schedule of the tilt limit (tilt_terminal_rad near the pad) bounds only the
+  /// divert (ZEM/ZEV) part of the lateral acceleration; the part that cancels the external lateral
+  /// acceleration (a cross wind on the body) is bounded by tilt_max_rad alone, so the vehicle leans
+  /// into a steady wind down to the pad instead of drifting with it. false: the schedule bounds the
+  /// sum (the law as published in docs/gnc/landing_guidance.md).
+  bool schedule_bounds_divert_only = false;
 };
 
 /// Checks a configuration; throws touchdown::InputError listing every bad field as
