@@ -1016,6 +1016,18 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
   const double qbar = 0.5 * rho * speed * speed;
   const double mach = speed / a_sound;
   const Vec3 v_hat = unit_or(v, up_E);
+  // Velocity relative to the air the GNC believes: Earth-relative less the wind forecast after MECO
+  // (descent.wind_forecast), Earth-relative without one. The body's aerodynamic force and moment
+  // depend on its angle to this airflow.
+  Vec3 v_air = v;
+  if (forecast_wind[ui] && ph >= MissionPhase::meco_coast) {
+    const Vec3 w_N = forecast_wind[ui]->at(alt);
+    v_air -= north_E * w_N.x() + east_E * w_N.y() - up_E * w_N.z();
+  }
+  const double airspeed = v_air.norm();
+  const Vec3 air_hat = unit_or(v_air, v_hat);
+  const double qbar_air = 0.5 * rho * airspeed * airspeed;
+  const double mach_air = airspeed / a_sound;
   const double mass_kg = x.at(kMass, i);
   const Vec3 cg(dyn->cg_B_m(0)[i], dyn->cg_B_m(1)[i], dyn->cg_B_m(2)[i]);
   p_amb[ui] = pres_pa;
@@ -1031,12 +1043,7 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
   // about 70 km: a navigation-grade accelerometer's bias is ~2.5e-4 m/s^2): first-order filter (2 s)
   // of the measured specific force over the modelled drag acceleration. Held through the burns.
   if ((ph == MissionPhase::coast || ph == MissionPhase::aero_descent) && v.dot(up_E) < 0 && t - t_phase[ui] > 2.0) {
-    double airspeed = speed;
-    if (const WindProfile* w = forecast_wind[ui]) {
-      const Vec3 w_N = w->at(alt);
-      airspeed = (v - (north_E * w_N.x() + east_E * w_N.y() - up_E * w_N.z())).norm();
-    }
-    const double a_model = 0.5 * rho * drag_area_m2(airspeed / a_sound) * airspeed * airspeed / mass_kg;
+    const double a_model = 0.5 * rho * drag_area_m2(mach_air) * airspeed * airspeed / mass_kg;
     if (a_model > 0.05) {
       const double ratio = clamp(est.f_B_mps2.norm() / a_model, 0.5, 2.0);
       drag_scale[ui] += std::min(h_gnc / 2.0, 1.0) * (ratio - drag_scale[ui]);
@@ -1421,18 +1428,21 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
         // peaks before changing sign (~4 deg for the default vehicle), the force points to the side
         // the nose leans to (lift_area < 0: the tilted axial force outweighs the normal force and
         // the fins' trim force). Beyond the sign change a larger force exists on the engine-lean
-        // side (~2x at 15 deg), but reaching it means swinging through the dead zone; the small
-        // branch keeps the command continuous. The wanted force saturates at the peak.
-        const double need_m2 = a_mag * mass_kg / qbar;
+        // side, but reaching it means swinging through the dead zone, and in flight the sign change
+        // lies at 9-11 deg, about where the fins stop holding the tilt (mission_phases.md); the
+        // small branch keeps the command continuous. The wanted force saturates at the peak. The
+        // tilt is to the airflow the GNC believes (forecast-relative): a tilt to the Earth-relative
+        // velocity is, in a 40 m/s jet at 450 m/s, 5 deg to the air, a lateral force nobody asked for.
+        const double need_m2 = a_mag * mass_kg / std::max(qbar_air, 1.0);
         const bool fins_out_now = fins_active[ui] != 0;
         const int d_max = std::min(kLiftTiltDeg, static_cast<int>(m.descent.tilt_max_rad * kRadToDeg));
         const double deg = gnc::tilt_on_rising_branch_deg(
-            [&](int d) { return -lift_area_m2(mach, d, cg.x(), fins_out_now); }, d_max, need_m2);
+            [&](int d) { return -lift_area_m2(mach_air, d, cg.x(), fins_out_now); }, d_max, need_m2);
         tilt = deg * std::numbers::pi / 180.0;
         lean = -a_cmd_E / a_mag;  // engine end away from the wanted force: nose toward it
       }
-      const Vec3 lean_h = unit_or(horizontal(lean) - horizontal(lean).dot(v_hat) * v_hat, Vec3::Zero());
-      d_E = -unit_or(v_hat * std::cos(tilt) + lean_h * std::sin(tilt), v_hat);
+      const Vec3 lean_h = unit_or(horizontal(lean) - horizontal(lean).dot(air_hat) * air_hat, Vec3::Zero());
+      d_E = -unit_or(air_hat * std::cos(tilt) + lean_h * std::sin(tilt), air_hat);
       break;
     }
     case MissionPhase::landing_burn: {
@@ -1460,12 +1470,6 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
         // Earth-relative velocity by tens of degrees in a surface wind. Default campaign, 300 runs:
         // 118 -> 133 landed, half the tip-overs.
         Vec3 lift_E = Vec3::Zero();
-        Vec3 v_air = v;
-        if (const WindProfile* w = forecast_wind[ui]) {
-          const Vec3 w_N = w->at(alt);
-          v_air -= north_E * w_N.x() + east_E * w_N.y() - up_E * w_N.z();
-        }
-        const double airspeed = v_air.norm();
         if (airspeed > 1.0) {
           const Vec3 flow = v_air / airspeed;
           const Vec3 engine_end = -R_EB.col(0);
@@ -1476,10 +1480,9 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
             const int d0 = static_cast<int>(deg);
             const double f = deg - d0;
             const bool fins_out_now = fins_active[ui] != 0;
-            const double mach_air = airspeed / a_sound;
             const double area = (1.0 - f) * lift_area_m2(mach_air, d0, cg.x(), fins_out_now) +
                                 f * lift_area_m2(mach_air, d0 + 1, cg.x(), fins_out_now);
-            lift_E = 0.5 * rho * airspeed * airspeed * area * lean_dir / lean;
+            lift_E = qbar_air * area * lean_dir / lean;
           }
         }
         const Vec3 sensed_G = R_EG.transpose() * (R_EB * (est.f_B_mps2 - thrust_B / mass_kg) - lift_E / mass_kg);
@@ -1576,17 +1579,17 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
   fins_take_feedforward[ui] = use_engines_for_control[ui] && fins_out ? 1 : 0;
 
   // Engine first in the air, the body's static stability resists any angle to the airflow: keep the
-  // commanded thrust axis inside the cone around the retrograde direction whose aerodynamic moment
-  // the effectors can hold (70 % of their authority), so that the attitude loop can follow it.
+  // commanded thrust axis inside the cone around the (forecast-relative) airflow whose aerodynamic
+  // moment the effectors can hold (70 % of their authority), so that the attitude loop can follow it.
   if ((ph == MissionPhase::aero_descent || ph == MissionPhase::landing_burn) && qbar > 500.0) {
-    const Vec3 retro = -v_hat;
+    const Vec3 retro = -air_hat;
     const double budget = 0.7 * (fin_yz + (use_engines_for_control[ui] ? eng_yz : 0.0));
     // Largest whole degree in [0, 30] whose moment fits the budget, by bisection (the moment grows
     // with the angle over this range).
     auto fits = [&](int deg) {
       const double th = deg * std::numbers::pi / 180.0;
       const Vec3 v_air_B(-std::cos(th), 0.0, std::sin(th));  // 180 deg - th total angle of attack
-      return body_aero_moment_B_nm(*veh.aero_table, mach, speed * v_air_B, qbar, cg).norm() <= budget;
+      return body_aero_moment_B_nm(*veh.aero_table, mach_air, airspeed * v_air_B, qbar_air, cg).norm() <= budget;
     };
     int lo = 0, hi = 31;  // fits(lo) is taken as true, fits(hi) as false
     while (hi - lo > 1) {
@@ -1612,14 +1615,6 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
   // matters most in the last seconds: at 20 m/s of descent an 8 m/s surface wind is a 20 deg
   // crossflow on the 41 m body.
   {
-    Vec3 v_air = v;
-    if (forecast_wind[ui] && ph >= MissionPhase::meco_coast) {
-      const Vec3 w_N = forecast_wind[ui]->at(alt);
-      v_air -= north_E * w_N.x() + east_E * w_N.y() - up_E * w_N.z();
-    }
-    const double airspeed = v_air.norm();
-    const double qbar_air = 0.5 * rho * airspeed * airspeed;
-    const double mach_air = airspeed / a_sound;
     const Vec3 m_aero =
         rcs_hold ? Vec3::Zero() : body_aero_moment_B_nm(*veh.aero_table, mach_air, R_BE * v_air, qbar_air, cg);
     ff_x[ui] = 0.0;
