@@ -13,6 +13,7 @@
 #include "aerodb/aero_builder.h"
 #include "aerodb/aero_file.h"
 #include "common/error.h"
+#include "core/simd_math.h"
 #include "core/vehicle_config.h"
 
 namespace touchdown::core {
@@ -40,8 +41,13 @@ std::string format_number(double value) {
   return out.str();
 }
 
-// alpha wrapped into [-pi, pi].
-double wrap_pi(double a) { return std::remainder(a, 2.0 * kPi); }
+// alpha wrapped into [-pi, pi] for |alpha| < 3 pi: the value std::remainder(alpha, 2 pi) gives
+// (a -+ 2 pi is exact there by Sterbenz's lemma, and ties at +-pi stay as remainder leaves them),
+// without its library call. Callers pass an atan2 result plus a deflection or a slope step.
+double wrap_pi(double a) {
+  const double two_pi = 2.0 * kPi;
+  return a > kPi ? a - two_pi : (a < -kPi ? a + two_pi : a);
+}
 
 }  // namespace
 
@@ -247,15 +253,15 @@ void GridFins::add_loads(const std::array<const double*, 3>& v_air_B_mps, const 
       vt[i] = kt * (-cy * sphi + cz * cphi) + roll_t;
       kq[i] = deployed[i] * coef_scale[i] * half_area * rho[i] * (vfx * vfx + vt[i] * vt[i]);
     }
-    // Eigen's array sin/cos are vectorised (glibc's are not without -ffast-math); see propulsion.cpp.
-    using Map = Eigen::Map<Eigen::ArrayXd>;
-    using ConstMap = Eigen::Map<const Eigen::ArrayXd>;
-    Map(cd, n) = ConstMap(col(kDeflection, k), n).cos();
-    Map(sd, n) = ConstMap(col(kDeflection, k), n).sin();
+    // simd_math's sincos and atan2 are inline arithmetic, so this loop vectorises (glibc's are
+    // scalar calls, and so is Eigen 3.4's ArrayXd::sin/cos for double: see simd_math.h).
+    const double* __restrict deflection = col(kDeflection, k);
+#pragma omp simd
     for (int i = 0; i < n; ++i) {
+      simd_math::sincos(deflection[i], sd[i], cd[i]);
       const double u = -cd[i] * vx[i] + sd[i] * vt[i];
       const double w = -sd[i] * vx[i] - cd[i] * vt[i];
-      alpha[i] = std::atan2(w, u);
+      alpha[i] = simd_math::atan2(w, u);
     }
     clamped_queries_ += static_cast<long>(config_.table->lookup(static_cast<std::size_t>(n), mach, alpha, zero, nullptr,
                                                                  coefficients, aerodb::OutOfRange::kClamp));
@@ -298,11 +304,12 @@ GridFins::FinFlow GridFins::fin_flow(int fin, int lane, const CgArrays& cg, cons
 
 Eigen::Vector3d GridFins::fin_moment(const FinFlow& f, double delta, Eigen::Vector3d* dmoment) const {
   const aerodb::AeroTable& t = *config_.table;
-  const double alpha = wrap_pi(std::atan2(-f.v_t, -f.v_x) + delta);  // alpha = alpha_0 + delta
+  const double alpha = wrap_pi(simd_math::atan2(-f.v_t, -f.v_x) + delta);  // alpha = alpha_0 + delta
   const auto ica = static_cast<std::size_t>(i_ca_), icn = static_cast<std::size_t>(i_cn_);
   std::array<double, 2> c{}, lo{}, hi{};
   t.lookup_one(f.mach, alpha, 0.0, c, aerodb::OutOfRange::kClamp);
-  const double cs = std::cos(delta), sn = std::sin(delta);
+  double sn, cs;
+  simd_math::sincos(delta, sn, cs);
   const double f_x = f.k * (c[ica] * cs + c[icn] * sn);
   const double f_t = f.k * (c[icn] * cs - c[ica] * sn);
   const Eigen::Vector3d force = Eigen::Vector3d(f_x, 0.0, 0.0) + f_t * f.e_t;

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "common/error.h"
+#include "core/simd_math.h"
 
 namespace touchdown::core {
 
@@ -153,21 +154,16 @@ void EngineCluster::add_loads(const CgArrays& cg, const BodyLoadsView& out) {
       const double* __restrict ps_act = col(kYaw, e);
       const double* __restrict th_bias = col(kBiasPitch, e);
       const double* __restrict ps_bias = col(kBiasYaw, e);
+      // simd_math::sincos is inline arithmetic, so this loop vectorises (glibc's sin/cos and
+      // Eigen 3.4's ArrayXd::sin/cos, which calls them for double, are scalar: see simd_math.h).
 #pragma omp simd
       for (int i = 0; i < n; ++i) {
         th[i] = th_act[i] + th_bias[i];
         ps[i] = ps_act[i] + ps_bias[i];
+        simd_math::sincos(th[i], sth[i], cth[i]);
+        simd_math::sincos(ps[i], sps[i], cps[i]);
       }
     }
-    // Eigen's array sin/cos are vectorised without -ffast-math (glibc's are not), and separate
-    // passes avoid g++ 12 fusing sin and cos of one argument into a scalar sincos call
-    // (PERF-NOTES.md, "Traps seen").
-    using Map = Eigen::Map<Eigen::ArrayXd>;
-    using ConstMap = Eigen::Map<const Eigen::ArrayXd>;
-    Map(cth, n) = ConstMap(th, n).cos();
-    Map(sth, n) = ConstMap(th, n).sin();
-    Map(cps, n) = ConstMap(ps, n).cos();
-    Map(sps, n) = ConstMap(ps, n).sin();
 
     const double* __restrict thr = col(kThrottle, e);
     const double* __restrict run = col(kRunLevel, e);

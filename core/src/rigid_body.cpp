@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "core/simd_math.h"
+
 namespace touchdown::core {
 namespace {
 
@@ -105,14 +107,17 @@ void RigidBodyDynamics::lookup_coefficients(int n) {
   const double* speed = air_.col(kAirSpeed);
   double* alpha = air_.col(kAirAlpha);
   double* beta = air_.col(kAirBeta);
+  // simd_math::atan2 is inline arithmetic (glibc's is a scalar call), so the axisymmetric loop
+  // vectorises; see core/simd_math.h for its accuracy (within 2 ulp of std::atan2).
   if (axisymmetric_table_) {
+#pragma omp simd
     for (int i = 0; i < n; ++i) {
-      alpha[i] = std::atan2(std::sqrt(v[i] * v[i] + w[i] * w[i]), u[i]);  // total angle of attack
+      alpha[i] = simd_math::atan2(std::sqrt(v[i] * v[i] + w[i] * w[i]), u[i]);  // total angle of attack
       beta[i] = 0.0;
     }
   } else {
     for (int i = 0; i < n; ++i) {
-      alpha[i] = std::atan2(w[i], u[i]);
+      alpha[i] = simd_math::atan2(w[i], u[i]);
       beta[i] = speed[i] > 0.0 ? std::asin(std::fmin(1.0, std::fmax(-1.0, v[i] / speed[i]))) : 0.0;
     }
   }
