@@ -40,6 +40,39 @@ inline double snap(double t) {
   return t > 1.0 - kSnap ? 1.0 : t;
 }
 
+// Cell index i and fraction t of query x on one interpolating axis (clamped to the axis, NaN to
+// cell 0): the one definition the batched kernel and the single-query path share, so both give
+// the same bits. `Axis` is AeroTable::AxisIndex (private, hence the template).
+template <class Axis>
+inline void locate(const Axis& ax, const double* knots, double x, int& i, double& t) {
+  const int last_cell = ax.n - 2;
+  if (ax.uniform) {
+    const double top = static_cast<double>(ax.n - 1);
+    double u = (x - ax.first) * ax.inv_step;
+    u = u > 0.0 ? u : 0.0;  // also maps NaN to 0, so the index stays valid
+    u = u < top ? u : top;
+    i = static_cast<int>(u);
+    i = i < last_cell ? i : last_cell;
+    t = snap(u - static_cast<double>(i));
+  } else {
+    double xc = x > ax.first ? x : ax.first;
+    xc = xc < ax.last ? xc : ax.last;
+    if (!ax.bin_start.empty()) {
+      const int b = static_cast<int>((xc - ax.first) * ax.inv_bin);
+      i = ax.bin_start[static_cast<std::size_t>(b)];
+      i += static_cast<int>((i < last_cell) & (xc >= knots[i + 1]));
+    } else {
+      int lo = 0, hi = last_cell;  // largest i <= last_cell with knots[i] <= xc
+      while (lo < hi) {
+        const int mid = (lo + hi + 1) / 2;
+        if (knots[mid] <= xc) lo = mid; else hi = mid - 1;
+      }
+      i = lo;
+    }
+    t = snap((xc - knots[i]) * ax.inv_width[static_cast<std::size_t>(i)]);
+  }
+}
+
 }  // namespace
 
 std::span<const CoefficientInfo> coefficient_catalogue() { return kCatalogue; }
@@ -180,45 +213,14 @@ std::size_t AeroTable::lookup_kernel(std::size_t n, const double* const* inputs,
       const AxisIndex& ax = active_[static_cast<std::size_t>(a)];
       const double* x_in = inputs[ax.source_axis] + q0;
       const double* knots = axes_[ax.source_axis].values.data();
-      const int last_cell = ax.n - 2;
       double* t_out = frac[a];
-      if (ax.uniform) {
-        const double top = static_cast<double>(ax.n - 1);
-        for (std::size_t k = 0; k < m; ++k) {
-          const double x = x_in[k];
-          double u = (x - ax.first) * ax.inv_step;
-          u = u > 0.0 ? u : 0.0;  // also maps NaN to 0, so the index stays valid
-          u = u < top ? u : top;
-          int i = static_cast<int>(u);
-          i = i < last_cell ? i : last_cell;
-          t_out[k] = snap(u - static_cast<double>(i));
-          base[k] += static_cast<std::size_t>(i) * ax.stride;
-          flag_out[k] |= static_cast<unsigned char>((x < ax.first) | (x > ax.last));
-          flag_nan[k] |= static_cast<unsigned char>(x != x);
-        }
-      } else {
-        for (std::size_t k = 0; k < m; ++k) {
-          const double x = x_in[k];
-          double xc = x > ax.first ? x : ax.first;
-          xc = xc < ax.last ? xc : ax.last;
-          int i;
-          if (!ax.bin_start.empty()) {
-            const int b = static_cast<int>((xc - ax.first) * ax.inv_bin);
-            i = ax.bin_start[static_cast<std::size_t>(b)];
-            i += static_cast<int>((i < last_cell) & (xc >= knots[i + 1]));
-          } else {
-            int lo = 0, hi = last_cell;  // largest i <= last_cell with knots[i] <= xc
-            while (lo < hi) {
-              const int mid = (lo + hi + 1) / 2;
-              if (knots[mid] <= xc) lo = mid; else hi = mid - 1;
-            }
-            i = lo;
-          }
-          t_out[k] = snap((xc - knots[i]) * ax.inv_width[static_cast<std::size_t>(i)]);
-          base[k] += static_cast<std::size_t>(i) * ax.stride;
-          flag_out[k] |= static_cast<unsigned char>((x < ax.first) | (x > ax.last));
-          flag_nan[k] |= static_cast<unsigned char>(x != x);
-        }
+      for (std::size_t k = 0; k < m; ++k) {
+        const double x = x_in[k];
+        int i;
+        locate(ax, knots, x, i, t_out[k]);
+        base[k] += static_cast<std::size_t>(i) * ax.stride;
+        flag_out[k] |= static_cast<unsigned char>((x < ax.first) | (x > ax.last));
+        flag_nan[k] |= static_cast<unsigned char>(x != x);
       }
     }
     unsigned any = 0;
@@ -250,19 +252,71 @@ std::size_t AeroTable::lookup_kernel(std::size_t n, const double* const* inputs,
         w[corner] = weight;
         off[corner] = o;
       }
-      double acc[kMaxCoefficients] = {};
-      for (int corner = 0; corner < kCorners; ++corner) {
-        const double* p = data + off[corner];
-        for (std::size_t c = 0; c < nc; ++c) acc[c] += w[corner] * p[c];
-      }
       if (flag_nan[k]) {
         for (std::size_t c = 0; c < nc; ++c) out[c][q0 + k] = std::numeric_limits<double>::quiet_NaN();
       } else {
-        for (std::size_t c = 0; c < nc; ++c) out[c][q0 + k] = acc[c];
+        // Per coefficient, the corners summed in order from 0 (the accumulator stays in a
+        // register; the same operations in the same order as lookup_one_kernel below).
+        for (std::size_t c = 0; c < nc; ++c) {
+          double acc = 0.0;
+          for (int corner = 0; corner < kCorners; ++corner) acc += w[corner] * data[off[corner] + c];
+          out[c][q0 + k] = acc;
+        }
       }
     }
   }
   return n_clamped;
+}
+
+template <int kActive>
+std::size_t AeroTable::lookup_one_kernel(const double* const* inputs, std::span<double> out, OutOfRange policy) const {
+  // lookup_kernel for one query without its block machinery (the GNC's allocation and predictor
+  // call this thousands of times per step); the same locate, weights and sums, so the same bits.
+  constexpr int kCorners = 1 << kActive;
+  const std::size_t nc = names_.size();
+  std::size_t base = 0;
+  double frac[kActive > 0 ? kActive : 1];
+  bool outside = false, nan = false;
+  for (int a = 0; a < kActive; ++a) {
+    const AxisIndex& ax = active_[static_cast<std::size_t>(a)];
+    const double x = *inputs[ax.source_axis];
+    int i;
+    locate(ax, axes_[ax.source_axis].values.data(), x, i, frac[a]);
+    base += static_cast<std::size_t>(i) * ax.stride;
+    outside = outside || x < ax.first || x > ax.last;
+    nan = nan || x != x;
+  }
+  if ((outside || nan) && policy == OutOfRange::kError) {
+    for (const auto& ax : active_) {
+      const double x = *inputs[ax.source_axis];
+      if (x != x || x < ax.first || x > ax.last) throw_out_of_range(0, ax.source_axis, x);
+    }
+  }
+  if (nan) {
+    for (std::size_t c = 0; c < nc; ++c) out[c] = std::numeric_limits<double>::quiet_NaN();
+    return 0;
+  }
+  double w[kCorners];
+  std::size_t off[kCorners];
+  for (int corner = 0; corner < kCorners; ++corner) {
+    double weight = 1.0;
+    std::size_t o = base;
+    for (int a = 0; a < kActive; ++a) {
+      const double t = frac[a];
+      const bool upper = (corner >> a) & 1;
+      weight *= upper ? t : 1.0 - t;
+      o += upper ? active_[static_cast<std::size_t>(a)].stride : 0;
+    }
+    w[corner] = weight;
+    off[corner] = o;
+  }
+  const double* data = data_.data();
+  for (std::size_t c = 0; c < nc; ++c) {
+    double acc = 0.0;
+    for (int corner = 0; corner < kCorners; ++corner) acc += w[corner] * data[off[corner] + c];
+    out[c] = acc;
+  }
+  return outside ? 1 : 0;
 }
 
 std::size_t AeroTable::lookup(std::size_t n, const double* mach, const double* alpha_rad, const double* beta_rad,
@@ -282,10 +336,16 @@ std::size_t AeroTable::lookup(std::size_t n, const double* mach, const double* a
 
 std::size_t AeroTable::lookup_one(double mach, double alpha_rad, double beta_rad, std::span<double> out,
                                   OutOfRange policy, double fourth) const {
+  TOUCHDOWN_CHECK(!names_.empty(), "lookup on an empty AeroTable");
   TOUCHDOWN_CHECK(out.size() == names_.size(), out.size(), names_.size());
-  double* ptrs[kMaxCoefficients];
-  for (std::size_t c = 0; c < names_.size(); ++c) ptrs[c] = &out[c];
-  return lookup(1, &mach, &alpha_rad, &beta_rad, &fourth, std::span<double* const>(ptrs, names_.size()), policy);
+  const double* inputs[4] = {&mach, &alpha_rad, &beta_rad, &fourth};
+  switch (active_.size()) {
+    case 0: return lookup_one_kernel<0>(inputs, out, policy);
+    case 1: return lookup_one_kernel<1>(inputs, out, policy);
+    case 2: return lookup_one_kernel<2>(inputs, out, policy);
+    case 3: return lookup_one_kernel<3>(inputs, out, policy);
+    default: return lookup_one_kernel<4>(inputs, out, policy);
+  }
 }
 
 }  // namespace touchdown::aerodb

@@ -150,6 +150,8 @@ class AeroTable {
   template <int kActive>
   std::size_t lookup_kernel(std::size_t n, const double* const* inputs, std::span<double* const> out,
                             OutOfRange policy) const;
+  template <int kActive>
+  std::size_t lookup_one_kernel(const double* const* inputs, std::span<double> out, OutOfRange policy) const;
   [[noreturn]] void throw_out_of_range(std::size_t i_query, std::size_t axis, double value) const;
 
   std::vector<AeroAxis> axes_;
