@@ -253,8 +253,9 @@ void GridFins::add_loads(const std::array<const double*, 3>& v_air_B_mps, const 
       vt[i] = kt * (-cy * sphi + cz * cphi) + roll_t;
       kq[i] = deployed[i] * coef_scale[i] * half_area * rho[i] * (vfx * vfx + vt[i] * vt[i]);
     }
-    // simd_math's sincos and atan2 are inline arithmetic, so this loop vectorises (glibc's are
-    // scalar calls, and so is Eigen 3.4's ArrayXd::sin/cos for double: see simd_math.h).
+    // simd_math's sincos and atan2 are inline arithmetic, not library calls (glibc's are scalar
+    // calls, and so is Eigen 3.4's ArrayXd::sin/cos for double); g++ 12 does not vectorise this
+    // loop yet because of atan2 (see simd_math.h).
     const double* __restrict deflection = col(kDeflection, k);
 #pragma omp simd
     for (int i = 0; i < n; ++i) {

@@ -107,8 +107,8 @@ void RigidBodyDynamics::lookup_coefficients(int n) {
   const double* speed = air_.col(kAirSpeed);
   double* alpha = air_.col(kAirAlpha);
   double* beta = air_.col(kAirBeta);
-  // simd_math::atan2 is inline arithmetic (glibc's is a scalar call), so the axisymmetric loop
-  // vectorises; see core/simd_math.h for its accuracy (within 2 ulp of std::atan2).
+  // simd_math::atan2 is inline arithmetic, not a library call (glibc's is); within 2 ulp of
+  // std::atan2 (core/simd_math.h; g++ 12 does not vectorise it yet).
   if (axisymmetric_table_) {
 #pragma omp simd
     for (int i = 0; i < n; ++i) {

@@ -8,7 +8,9 @@
 // well under 1 ns (/work/shared/PERF-NOTES.md). These functions are plain inline arithmetic (no
 // calls, no tables, no data-dependent branches: every condition is a select), so a lane loop that
 // calls them vectorises like any other arithmetic, and every lane runs the same instructions
-// (results do not depend on the batch size or the lane's position).
+// (results do not depend on the batch size or the lane's position). Known gap: g++ 12 vectorises
+// sincos but not yet atan2 ("no vectype for stmt" on a load in the inlined body); an atan2 loop
+// runs the inlined scalar kernel, still without the library call.
 //
 // Methods (references):
 // - sin/cos: Cody-Waite reduction x = n pi/2 + r, |r| <= pi/4 (W. J. Cody and W. Waite, Software
