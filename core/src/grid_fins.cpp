@@ -153,7 +153,10 @@ GridFins::GridFins(GridFinConfig config, int n_lanes)
                   c.x_cp_m, c.first_azimuth_rad);
   TOUCHDOWN_CHECK(c.body_radius_m >= 0 && c.body_radius_m < c.r_cp_m, c.body_radius_m, c.r_cp_m);
   TOUCHDOWN_CHECK(c.table != nullptr);
-  for (int i = 0; i < lane_.n_padded(); ++i) lane_.at(kCoefficientScale, i) = 1.0;
+  for (int i = 0; i < lane_.n_padded(); ++i) {
+    lane_.at(kCoefficientScale, i) = 1.0;
+    lane_.at(kTimeConstantScale, i) = 1.0;
+  }
   const std::string problem = grid_fin_table_problem(*c.table);
   TOUCHDOWN_CHECK(problem.empty(), problem);
   i_ca_ = c.table->coefficient_index("CA");
@@ -190,10 +193,13 @@ void GridFins::advance(double dt_s) {
     s[i] += std::clamp(target - s[i], -step, step);
   }
   const double dmax = config_.deflection_max_rad, tau = config_.time_constant_s, rate = config_.rate_max_radps;
+  const double* __restrict tau_scale = lane_.col(kTimeConstantScale);
   for (int k = 0; k < n_fins(); ++k) {
     const double* __restrict u = col(kCommand, k);
     double* __restrict d = col(kDeflection, k);
-    for (int i = 0; i < n; ++i) d[i] = rate_limited_lag_step(d[i], std::clamp(u[i], -dmax, dmax), tau, rate, dt_s);
+    // tau * 1.0 is exact: default lanes give the values of the unscaled lag bit for bit.
+    for (int i = 0; i < n; ++i)
+      d[i] = rate_limited_lag_step(d[i], std::clamp(u[i], -dmax, dmax), tau * tau_scale[i], rate, dt_s);
   }
 }
 

@@ -57,7 +57,12 @@ EngineCluster::EngineCluster(EngineClusterConfig config, int n_lanes)
     : config_(std::move(config)),
       n_engines_(static_cast<int>(config_.p_BoGimbal_B_m.size())),
       state_(n_lanes, kNumFields * std::max(n_engines_, 1)),
-      scratch_(n_lanes, kNumScratch) {
+      lane_(n_lanes, kNumLaneCols),
+      scratch_(n_lanes, kNumScratch),
+      alloc_thrust_(static_cast<std::size_t>(std::max(n_engines_, 0))),
+      alloc_arm_(alloc_thrust_.size()),
+      alloc_u_py_(2 * alloc_thrust_.size()),
+      alloc_u_roll_(alloc_u_py_.size()) {
   const EngineConfig& c = config_.engine;
   TOUCHDOWN_CHECK(n_engines_ > 0, n_engines_);
   TOUCHDOWN_CHECK(c.throttle_time_constant_s > 0 && c.gimbal_time_constant_s > 0 && c.startup_time_constant_s > 0 &&
@@ -74,6 +79,8 @@ EngineCluster::EngineCluster(EngineClusterConfig config, int n_lanes)
     std::fill(col(kFlowScale, e), col(kFlowScale, e) + np, 1.0);
     std::fill(col(kVeScale, e), col(kVeScale, e) + np, 1.0);
   }
+  std::fill(lane_.col(kThrottleTauScale), lane_.col(kThrottleTauScale) + np, 1.0);
+  std::fill(lane_.col(kGimbalTauScale), lane_.col(kGimbalTauScale) + np, 1.0);
 }
 
 void EngineCluster::set_command(int lane, int e, bool on, double throttle, double pitch_rad, double yaw_rad) {
@@ -90,7 +97,10 @@ void EngineCluster::set_failed(int lane, int e, bool is_failed) {
   if (is_failed) col(kRunLevel, e)[lane] = 0.0;
 }
 
-void EngineCluster::fill_padding_from(int from) { state_.fill_padding_from(from); }
+void EngineCluster::fill_padding_from(int from) {
+  state_.fill_padding_from(from);
+  lane_.fill_padding_from(from);
+}
 
 double EngineCluster::thrust_n(int e, int lane, double p_ambient_pa) const {
   TOUCHDOWN_CHECK(lane >= 0 && lane < n_padded() && e >= 0 && e < n_engines_, lane, e);
@@ -208,23 +218,28 @@ void EngineCluster::add_loads(const CgArrays& cg, const BodyLoadsView& out) {
   }
 }
 
-void EngineCluster::lag_step_lanes(double* y, const double* command, double lo, double hi, double tau_s,
-                                   double rate_max, double dt_s, int n) {
+void EngineCluster::lag_step_lanes(double* y, const double* command, const double* bias, double lo, double hi,
+                                   double tau_s, const double* tau_scale, double rate_max, double dt_s, int n) {
   // rate_limited_lag_step in three passes so that exp runs as one vectorised Eigen call
-  // (glibc's exp does not vectorise without -ffast-math).
+  // (glibc's exp does not vectorise without -ffast-math). With bias 0 and scale 1 the values are
+  // those of rate_limited_lag_step(y, clamp(command, lo, hi), tau_s, ...) bit for bit (x + 0 and
+  // tau_s * 1 are exact).
   double* __restrict yy = y;
   const double* __restrict cmd = command;
+  const double* __restrict b = bias != nullptr ? bias : scratch_.col(kZero);
+  const double* __restrict scale = tau_scale;
   double* __restrict u = scratch_.col(kLagTarget);
   double* __restrict ramp_e = scratch_.col(kLagError);
   double* __restrict decay = scratch_.col(kLagDecay);
 #pragma omp simd
   for (int i = 0; i < n; ++i) {
-    u[i] = std::min(std::max(cmd[i], lo), hi);
+    const double tau = tau_s * scale[i];
+    u[i] = std::min(std::max(cmd[i] + b[i], lo), hi);
     const double e = u[i] - yy[i];
-    const double t_sat = std::max(0.0, (std::fabs(e) - rate_max * tau_s) / rate_max);
+    const double t_sat = std::max(0.0, (std::fabs(e) - rate_max * tau) / rate_max);
     const double t_lin = std::min(t_sat, dt_s);
     ramp_e[i] = e - std::copysign(rate_max * t_lin, e);
-    decay[i] = -(dt_s - t_lin) / tau_s;
+    decay[i] = -(dt_s - t_lin) / tau;
   }
   Eigen::Map<Eigen::ArrayXd>(decay, n) = Eigen::Map<const Eigen::ArrayXd>(decay, n).exp();
 #pragma omp simd
@@ -238,6 +253,8 @@ void EngineCluster::advance(double dt_s) {
   const double decay_up = std::exp(-dt_s / c.startup_time_constant_s);
   const double decay_down = std::exp(-dt_s / c.shutdown_time_constant_s);
   const double tmin = c.throttle_min, tmax = c.throttle_max, gmax = c.gimbal_max_rad;
+  const double* throttle_scale = lane_.col(kThrottleTauScale);
+  const double* gimbal_scale = lane_.col(kGimbalTauScale);
   for (int e = 0; e < n_engines_; ++e) {
     const double* __restrict on = col(kCmdOn, e);
     const double* __restrict cmd_thr = col(kCmdThrottle, e);
@@ -258,9 +275,12 @@ void EngineCluster::advance(double dt_s) {
       // never reaches zero; subnormal thrust would slow every later step and the allocation).
       run[i] = target == 0.0 && next < 1e-9 ? 0.0 : next;
     }
-    lag_step_lanes(thr, cmd_thr, tmin, tmax, c.throttle_time_constant_s, c.throttle_rate_max_ps, dt_s, n);
-    lag_step_lanes(th, cmd_th, -gmax, gmax, c.gimbal_time_constant_s, c.gimbal_rate_max_radps, dt_s, n);
-    lag_step_lanes(ps, cmd_ps, -gmax, gmax, c.gimbal_time_constant_s, c.gimbal_rate_max_radps, dt_s, n);
+    lag_step_lanes(thr, cmd_thr, nullptr, tmin, tmax, c.throttle_time_constant_s, throttle_scale,
+                   c.throttle_rate_max_ps, dt_s, n);
+    lag_step_lanes(th, cmd_th, col(kGimbalBiasPitch, e), -gmax, gmax, c.gimbal_time_constant_s, gimbal_scale,
+                   c.gimbal_rate_max_radps, dt_s, n);
+    lag_step_lanes(ps, cmd_ps, col(kGimbalBiasYaw, e), -gmax, gmax, c.gimbal_time_constant_s, gimbal_scale,
+                   c.gimbal_rate_max_radps, dt_s, n);
   }
 }
 
@@ -273,9 +293,11 @@ void EngineCluster::allocate_gimbals(const CgArrays& cg, const std::array<const 
   // solution beyond rounding.
   constexpr double kRelativeRegularisation = 1e-15;
   constexpr double kMinAllocationThrust_n = 1.0;  // [N] below: nothing to allocate
-  std::vector<double> thrust(static_cast<std::size_t>(n_engines_));
-  std::vector<Eigen::Vector3d> arm(static_cast<std::size_t>(n_engines_));
-  std::vector<double> u_py(static_cast<std::size_t>(2 * n_engines_)), u_roll(u_py.size());
+  // Work arrays sized in the constructor (this runs at every GNC step: no allocation here).
+  std::vector<double>& thrust = alloc_thrust_;
+  std::vector<Eigen::Vector3d>& arm = alloc_arm_;
+  std::vector<double>& u_py = alloc_u_py_;
+  std::vector<double>& u_roll = alloc_u_roll_;
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector3d p_cg(cg[0][i], cg[1][i], cg[2][i]);
     Eigen::Matrix3d bbt = Eigen::Matrix3d::Zero();

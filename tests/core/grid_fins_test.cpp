@@ -372,6 +372,39 @@ TEST(GridFins, LanesAreIndependent) {
   EXPECT_EQ(fins.clamped_queries(), 0);
 }
 
+TEST(GridFins, TimeConstantScaleDoublesTheTimeTo63PercentAndDefaultLanesKeepTheirBits) {
+  // Step of 1 deg < rate * tau (40 deg/s * 0.05 s = 2 deg, 4 deg with the scale 2): linear lag,
+  // d = 1 deg (1 - exp(-t / (scale tau))), 63 % at t = scale tau.
+  GridFins fins(default_config(), 3);
+  deploy_with(fins, {0, 0, 0, 0});
+  fins.time_constant_scale()[1] = 2.0;
+  fins.time_constant_scale()[2] = 1.0;  // explicitly the default
+  const double tau = fins.config().time_constant_s, rate = fins.config().rate_max_radps, step = 1.0 * kDeg;
+  for (int lane = 0; lane < 3; ++lane) fins.deflection_command_rad(0)[lane] = step;
+  const double dt = 0.001;
+  double previous[2] = {0.0, 0.0}, t63[2] = {-1.0, -1.0};
+  double reference = 0.0;  // the unscaled scalar lag, stepped alongside
+  const double level = step * (1.0 - std::exp(-1.0));
+  for (int k = 1; k <= 400; ++k) {
+    fins.advance(dt);
+    reference = rate_limited_lag_step(reference, step, tau, rate, dt);
+    const double t = k * dt;
+    EXPECT_EQ(fins.deflection_rad(0)[0], reference) << t;  // bitwise
+    EXPECT_EQ(fins.deflection_rad(0)[2], reference) << t;
+    for (int lane = 0; lane < 2; ++lane) {
+      const double scale = lane == 0 ? 1.0 : 2.0;
+      const double d = fins.deflection_rad(0)[lane];
+      EXPECT_NEAR(d, step * (1.0 - std::exp(-t / (scale * tau))), 1e-12) << lane << " " << t;
+      if (t63[lane] < 0 && d >= level) t63[lane] = (k - 1 + (level - previous[lane]) / (d - previous[lane])) * dt;
+      previous[lane] = d;
+    }
+  }
+  // Linear interpolation between 1 ms samples: error below dt^2 / (8 tau) = 2.5e-6 s.
+  EXPECT_NEAR(t63[0], tau, 1e-5);
+  EXPECT_NEAR(t63[1], 2.0 * tau, 1e-5);
+  EXPECT_NEAR(t63[1] / t63[0], 2.0, 4e-4);
+}
+
 // ---- [grid_fins] parsing.
 
 const std::string kGoodToml =

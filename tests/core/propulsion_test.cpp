@@ -386,6 +386,213 @@ TEST(EngineCluster, LanesAreIndependent) {
 }
 
 
+// Thrust direction angles of a single running engine from the loads it adds: u_B = F / |F| =
+// (cos t cos p, -cos t sin p, sin t), so t = asin(u_z) and p = atan2(-u_y, u_x).
+struct ThrustAngles {
+  double pitch_rad, yaw_rad;
+};
+ThrustAngles thrust_angles(const BodyLoadsView& v, int lane) {
+  const double fx = v.force_B_n[0][lane], fy = v.force_B_n[1][lane], fz = v.force_B_n[2][lane];
+  const double f = std::sqrt(fx * fx + fy * fy + fz * fz);
+  return {std::asin(fz / f), std::atan2(-fy, fx)};
+}
+
+// Angles recovered through asin/atan2 of O(1e6) N components: a few 1e-16 rad of rounding.
+constexpr double kAngleTol_rad = 1e-13;
+
+TEST(EngineCluster, GimbalBiasOffsetsTheActuatorAndItsSaturationPointMisalignmentOnlyTheThrustLine) {
+  // Engine 3 alone. Lane 0 nominal; lane 1 bias (+1, -0.5) deg; lane 2 bias (+1, -1) deg and a
+  // misalignment (+1, +0.5) deg; commands (4.5, -4.7) deg in lanes 0..2 and (-5.6, 4.5) deg in
+  // lane 3 with bias (+1, +1) deg. Limit 5 deg: with a bias b the actuator saturates at a command of
+  // +-5 deg - b, so lane 3's -5.6 deg (beyond the limit) leaves it at -4.6 deg, and 4.5 deg saturates.
+  EngineCluster engines(nine_engines(), 4);
+  const double gmax = engines.config().engine.gimbal_max_rad;
+  ASSERT_NEAR(gmax, 5.0 * kDeg, 1e-15);
+  for (int lane = 0; lane < 3; ++lane) engines.set_command(lane, 3, true, 1.0, 4.5 * kDeg, -4.7 * kDeg);
+  engines.set_command(3, 3, true, 1.0, -5.6 * kDeg, 4.5 * kDeg);
+  engines.gimbal_bias_pitch_rad(3)[1] = 1.0 * kDeg;
+  engines.gimbal_bias_yaw_rad(3)[1] = -0.5 * kDeg;
+  engines.gimbal_bias_pitch_rad(3)[2] = 1.0 * kDeg;
+  engines.gimbal_bias_yaw_rad(3)[2] = -1.0 * kDeg;
+  engines.misalignment_pitch_rad(3)[2] = 1.0 * kDeg;
+  engines.misalignment_yaw_rad(3)[2] = 0.5 * kDeg;
+  engines.gimbal_bias_pitch_rad(3)[3] = 1.0 * kDeg;
+  engines.gimbal_bias_yaw_rad(3)[3] = 1.0 * kDeg;
+  run_for(engines, kSettle_s, 0.01);
+  // Actuator positions: command + bias, clamped to +-5 deg after the bias is added.
+  const double expected_pitch[4] = {4.5, 5.0, 5.0, -4.6};  // 4.5 + 1 saturates; -5.6 + 1 does not
+  const double expected_yaw[4] = {-4.7, -5.0, -5.0, 5.0};  // -4.7 - 0.5 saturates; 4.5 + 1 saturates
+  for (int lane = 0; lane < 4; ++lane) {
+    EXPECT_NEAR(engines.gimbal_pitch_rad(3)[lane], expected_pitch[lane] * kDeg, kLagTol) << lane;
+    EXPECT_NEAR(engines.gimbal_yaw_rad(3)[lane], expected_yaw[lane] * kDeg, kLagTol) << lane;
+  }
+  BodyLoads loads(4);
+  loads.zero();
+  engines.add_loads(Cg(engines.n_padded(), 20.0).arrays(), loads.view());
+  // Thrust line = actuator + misalignment; the misalignment is not clamped (lane 2: 6 deg pitch).
+  const double line_pitch[4] = {4.5, 5.0, 6.0, -4.6}, line_yaw[4] = {-4.7, -5.0, -4.5, 5.0};
+  for (int lane = 0; lane < 4; ++lane) {
+    const ThrustAngles a = thrust_angles(loads.view(), lane);
+    EXPECT_NEAR(a.pitch_rad, line_pitch[lane] * kDeg, kAngleTol_rad) << lane;
+    EXPECT_NEAR(a.yaw_rad, line_yaw[lane] * kDeg, kAngleTol_rad) << lane;
+  }
+  // Within the limit the bias shifts the steady thrust direction by exactly the bias.
+  engines.set_command(1, 3, true, 1.0, 2.0 * kDeg, 1.5 * kDeg);
+  engines.set_command(0, 3, true, 1.0, 2.0 * kDeg, 1.5 * kDeg);
+  run_for(engines, kSettle_s, 0.01);
+  loads.zero();
+  engines.add_loads(Cg(engines.n_padded(), 20.0).arrays(), loads.view());
+  const ThrustAngles nominal = thrust_angles(loads.view(), 0), biased = thrust_angles(loads.view(), 1);
+  EXPECT_NEAR(nominal.pitch_rad, 2.0 * kDeg, kAngleTol_rad);
+  EXPECT_NEAR(nominal.yaw_rad, 1.5 * kDeg, kAngleTol_rad);
+  EXPECT_NEAR(biased.pitch_rad - nominal.pitch_rad, 1.0 * kDeg, kAngleTol_rad);
+  EXPECT_NEAR(biased.yaw_rad - nominal.yaw_rad, -0.5 * kDeg, kAngleTol_rad);
+}
+
+// Time at which a first-order step response, sampled every dt, first reaches 1 - 1/e of the step,
+// found by linear interpolation between samples (error O(dt^2 / tau) of the exponential's curvature).
+template <class Sample>
+double time_to_63_percent(Sample sample, double y0, double step, double dt, int n_steps) {
+  const double level = y0 + step * (1.0 - std::exp(-1.0));
+  double previous = y0;
+  for (int k = 1; k <= n_steps; ++k) {
+    const double y = sample();
+    if ((y - level) * step >= 0.0) return (k - 1 + (level - previous) / (y - previous)) * dt;
+    previous = y;
+  }
+  return -1.0;
+}
+
+TEST(EngineCluster, DoubledTimeConstantScaleDoublesTheTimeTo63PercentOfThrottleAndGimbalLags) {
+  // Steps below rate * tau (throttle 0.05 < 1/s * 0.1 s; gimbal 0.5 deg < 15 deg/s * 0.05 s), so
+  // both lags are linear: y = y0 + dy (1 - exp(-t / (scale tau))), 63 % at t = scale tau.
+  EngineCluster engines(nine_engines(), 2);
+  const EngineConfig& c = engines.config().engine;
+  engines.throttle_time_constant_scale()[1] = 2.0;
+  engines.gimbal_time_constant_scale()[1] = 2.0;
+  const double d_thr = 0.05, d_gim = 0.5 * kDeg;
+  for (int lane = 0; lane < 2; ++lane) engines.set_command(lane, 0, true, c.throttle_min + d_thr, d_gim, -d_gim);
+  const double dt = 0.001;
+  std::vector<double> thr0, thr1, gim0, gim1;
+  for (int k = 1; k <= 1000; ++k) {
+    engines.advance(dt);
+    const double t = k * dt;
+    for (int lane = 0; lane < 2; ++lane) {
+      const double scale = lane == 0 ? 1.0 : 2.0;
+      EXPECT_NEAR(engines.throttle(0)[lane],
+                  c.throttle_min + d_thr * (1.0 - std::exp(-t / (scale * c.throttle_time_constant_s))), kLagTol);
+      EXPECT_NEAR(engines.gimbal_pitch_rad(0)[lane], d_gim * (1.0 - std::exp(-t / (scale * c.gimbal_time_constant_s))),
+                  kLagTol);
+      EXPECT_NEAR(engines.gimbal_yaw_rad(0)[lane], -d_gim * (1.0 - std::exp(-t / (scale * c.gimbal_time_constant_s))),
+                  kLagTol);
+    }
+    thr0.push_back(engines.throttle(0)[0]);
+    thr1.push_back(engines.throttle(0)[1]);
+    gim0.push_back(engines.gimbal_pitch_rad(0)[0]);
+    gim1.push_back(engines.gimbal_pitch_rad(0)[1]);
+  }
+  auto t63 = [&](const std::vector<double>& v, double y0, double step) {
+    std::size_t k = 0;
+    return time_to_63_percent([&] { return v[k++]; }, y0, step, dt, static_cast<int>(v.size()));
+  };
+  // Interpolation error (dt/tau)^2 / 8 tau ~ 5e-6 s for the 0.05 s gimbal lag: 1e-5 s tolerance.
+  const double t_thr0 = t63(thr0, c.throttle_min, d_thr), t_thr1 = t63(thr1, c.throttle_min, d_thr);
+  const double t_gim0 = t63(gim0, 0.0, d_gim), t_gim1 = t63(gim1, 0.0, d_gim);
+  EXPECT_NEAR(t_thr0, c.throttle_time_constant_s, 1e-5);
+  EXPECT_NEAR(t_thr1, 2.0 * c.throttle_time_constant_s, 1e-5);
+  EXPECT_NEAR(t_gim0, c.gimbal_time_constant_s, 1e-5);
+  EXPECT_NEAR(t_gim1, 2.0 * c.gimbal_time_constant_s, 1e-5);
+  EXPECT_NEAR(t_thr1 / t_thr0, 2.0, 2e-4);
+  EXPECT_NEAR(t_gim1 / t_gim0, 2.0, 4e-4);
+}
+
+TEST(EngineCluster, TimeConstantScaleAlsoMovesTheEndOfTheRateLimitedRamp) {
+  // Gimbal step u = 4 deg with tau' = 2 tau: ramps at r until u - y = r tau' at t1 = (u - r tau') / r.
+  EngineCluster engines(nine_engines(), 1);
+  const EngineConfig& c = engines.config().engine;
+  engines.gimbal_time_constant_scale()[0] = 2.0;
+  const double u = 4.0 * kDeg, r = c.gimbal_rate_max_radps, tau = 2.0 * c.gimbal_time_constant_s;
+  engines.set_command(0, 3, true, 1.0, u, 0.0);
+  const double t1 = (u - r * tau) / r;
+  const double dt = 0.005;
+  for (int k = 1; k <= 160; ++k) {
+    engines.advance(dt);
+    const double t = k * dt;
+    EXPECT_NEAR(engines.gimbal_pitch_rad(3)[0], t < t1 ? r * t : u - r * tau * std::exp(-(t - t1) / tau), kLagTol) << t;
+  }
+}
+
+TEST(EngineCluster, DefaultActuatorDispersionsChangeNoBitAndDispersedLanesStayInTheirLane) {
+  // Lane 5 gets every actuator dispersion; lane 6 gets them set explicitly to the defaults
+  // (bias 0, scales 1). Every other lane and lane 6 must equal an untouched cluster bit for bit.
+  constexpr int kLanes = 12;
+  auto run = [](bool disperse) {
+    EngineCluster engines(nine_engines(), kLanes);
+    for (int lane = 0; lane < kLanes; ++lane)
+      for (int e = 0; e < 9; ++e) engines.set_command(lane, e, true, 0.45 + 0.04 * lane, 0.012 * e - 0.05, -0.004 * lane);
+    if (disperse) {
+      engines.throttle_time_constant_scale()[5] = 1.3;
+      engines.gimbal_time_constant_scale()[5] = 0.7;
+      for (int e = 0; e < 9; ++e) {
+        engines.gimbal_bias_pitch_rad(e)[5] = 0.002 * (e - 4);
+        engines.gimbal_bias_yaw_rad(e)[5] = -0.003;
+        engines.gimbal_bias_pitch_rad(e)[6] = 0.0;
+        engines.gimbal_bias_yaw_rad(e)[6] = 0.0;
+      }
+      engines.throttle_time_constant_scale()[6] = 1.0;
+      engines.gimbal_time_constant_scale()[6] = 1.0;
+    }
+    Cg cg(engines.n_padded(), 20.0);
+    BodyLoads loads(kLanes);
+    std::vector<double> out;
+    for (int k = 0; k < 60; ++k) {
+      engines.advance(0.02);
+      loads.zero();
+      engines.add_loads(cg.arrays(), loads.view());
+      const BatchState& d = loads.data();
+      for (int c = 0; c < d.n_states(); ++c)
+        for (int lane = 0; lane < kLanes; ++lane) out.push_back(d.at(c, lane));
+      for (int e = 0; e < 9; ++e)
+        for (int lane = 0; lane < kLanes; ++lane) {
+          out.push_back(engines.throttle(e)[lane]);
+          out.push_back(engines.gimbal_pitch_rad(e)[lane]);
+          out.push_back(engines.gimbal_yaw_rad(e)[lane]);
+        }
+    }
+    return out;
+  };
+  const std::vector<double> base = run(false), dispersed = run(true);
+  ASSERT_EQ(base.size(), dispersed.size());
+  // Lane of each entry: loads are 13 x kLanes blocks, then 9 x kLanes x 3 actuator entries per step.
+  const std::size_t per_step = 13 * kLanes + 9 * kLanes * 3;
+  int differing_in_lane_5 = 0;
+  for (std::size_t j = 0; j < base.size(); ++j) {
+    const std::size_t in_step = j % per_step;
+    const int lane = static_cast<int>(in_step < 13 * kLanes ? in_step % kLanes : (in_step - 13 * kLanes) / 3 % kLanes);
+    if (lane == 5) {
+      differing_in_lane_5 += base[j] != dispersed[j];
+    } else {
+      EXPECT_EQ(base[j], dispersed[j]) << "entry " << j << " lane " << lane;  // bitwise
+    }
+  }
+  EXPECT_GT(differing_in_lane_5, 0);
+}
+
+TEST(EngineCluster, FillPaddingCopiesTheActuatorDispersions) {
+  EngineCluster engines(nine_engines(), 3);
+  ASSERT_GT(engines.n_padded(), 3);
+  engines.throttle_time_constant_scale()[1] = 1.5;
+  engines.gimbal_time_constant_scale()[1] = 0.5;
+  engines.gimbal_bias_pitch_rad(2)[1] = 0.01;
+  engines.fill_padding_from(1);
+  for (int i = 3; i < engines.n_padded(); ++i) {
+    EXPECT_EQ(engines.throttle_time_constant_scale()[i], 1.5);
+    EXPECT_EQ(engines.gimbal_time_constant_scale()[i], 0.5);
+    EXPECT_EQ(engines.gimbal_bias_pitch_rad(2)[i], 0.01);
+  }
+  EXPECT_EQ(engines.throttle_time_constant_scale()[0], 1.0);
+}
+
 // Coupling with the equations of motion: the booster at liftoff on a non-rotating spherical Earth,
 // body x radially up, all nine engines at full thrust. The rigid-body derivative must give the
 // sea-level thrust (vacuum part minus p_a times the pressure area) over the mass minus gravity,

@@ -33,7 +33,8 @@
 /// the fin's velocity is not amplified. No other fin-body or fin-fin interference is modelled.
 ///
 /// Actuators: deflection command clamped to +-deflection_max_rad, first-order lag with rate limit
-/// (rate_limited_lag_step, core/propulsion.h), exact for held commands. Deployment: the deployed
+/// (rate_limited_lag_step, core/propulsion.h), exact for held commands; the time constant is
+/// time_constant_s times a per-lane scale (a dispersion, default 1; the rate limit is not scaled). Deployment: the deployed
 /// fraction moves at 1/deploy_time_s toward 1 (command 1) or 0 (command 0), exact for held
 /// commands; the loads scale with it (the unfolding fin's partial loads are an assumption).
 ///
@@ -128,6 +129,10 @@ class GridFins {
   /// Per-lane factor on the fins' aerodynamic coefficients (1 nominal; a dispersion of the table).
   double* coefficient_scale() { return lane_.col(kCoefficientScale); }
   const double* coefficient_scale() const { return lane_.col(kCoefficientScale); }
+  /// Per-lane scale (default 1, > 0) of the actuator time constant of every fin of the lane:
+  /// tau = scale * time_constant_s (a dispersion of the actuator lag).
+  double* time_constant_scale() { return lane_.col(kTimeConstantScale); }
+  const double* time_constant_scale() const { return lane_.col(kTimeConstantScale); }
   /// Sets lane `lane`'s actuator states (deployed fraction in [0, 1], deflections clamped), e.g. to
   /// start a run with the fins already out. Commands are set to the same values.
   void set_state(int lane, double deployed_fraction, const double* deflection_rad);
@@ -175,7 +180,7 @@ class GridFins {
 
  private:
   enum Field : int { kCommand, kDeflection, kNumFields };
-  enum LaneCol : int { kDeployCommand, kDeployed, kCoefficientScale, kNumLaneCols };
+  enum LaneCol : int { kDeployCommand, kDeployed, kCoefficientScale, kTimeConstantScale, kNumLaneCols };
   enum Scratch : int {
     kVx, kVt, kQ, kAlpha, kCos, kSin, kCa, kCn, kBeta, kLagTarget, kLagError, kLagDecay, kZero, kNumScratch
   };

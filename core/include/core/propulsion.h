@@ -19,7 +19,13 @@
 ///
 /// Actuators (throttle, gimbal pitch, gimbal yaw): first-order lag with time constant tau and a
 /// rate limit r, d(y)/dt = sat((u - y) / tau, -r, r), integrated exactly over a step for a command
-/// u held over the step. Run level s in [0, 1] (start/stop transient): first-order toward 1 (on)
+/// u held over the step. Per-lane dispersions of the actuators: a scale on the throttle and on the
+/// gimbal time constant (tau = scale * tau_config, rate limits unchanged), and a per-engine gimbal
+/// bias b (actuator null offset): the gimbal actuator drives toward u = clamp(command + b,
+/// -gimbal_max, +gimbal_max), so a biased actuator sits at command + b in the steady state and
+/// saturates at a command of +-gimbal_max - b; the reported gimbal position is the actuator's.
+/// The thrust misalignment (engine alignment error) is separate: a fixed offset of the thrust line
+/// added after the actuator, d_theta = gimbal position + misalignment, never clamped. Run level s in [0, 1] (start/stop transient): first-order toward 1 (on)
 /// or 0 (off) with separate start-up and shut-down time constants, exact over the step. A failed
 /// engine has s = 0 at once and gives no thrust and no flow until the failure is cleared.
 ///
@@ -147,7 +153,18 @@ class EngineCluster {
   double* exhaust_velocity_scale(int e) { return col(kVeScale, e); }
   double* misalignment_pitch_rad(int e) { return col(kBiasPitch, e); }
   double* misalignment_yaw_rad(int e) { return col(kBiasYaw, e); }
-  /// Copies the actuator states into padding lanes from lane `from` (as BatchState::fill_padding_from).
+  /// [rad] Per-lane gimbal bias of engine `e` (default 0): actuator null offset added to the pitch
+  /// and yaw gimbal commands before the +-gimbal_max_rad clamp (see the file comment).
+  double* gimbal_bias_pitch_rad(int e) { return col(kGimbalBiasPitch, e); }
+  double* gimbal_bias_yaw_rad(int e) { return col(kGimbalBiasYaw, e); }
+  /// Per-lane scale (default 1, > 0) of the throttle actuator time constant of every engine of
+  /// the lane: tau = scale * throttle_time_constant_s.
+  double* throttle_time_constant_scale() { return lane_.col(kThrottleTauScale); }
+  /// Per-lane scale (default 1, > 0) of the gimbal actuator time constant (pitch and yaw, every
+  /// engine of the lane): tau = scale * gimbal_time_constant_s.
+  double* gimbal_time_constant_scale() { return lane_.col(kGimbalTauScale); }
+  /// Copies the actuator states and dispersions into padding lanes from lane `from` (as
+  /// BatchState::fill_padding_from).
   void fill_padding_from(int from);
 
   // Actuator and engine state per lane.
@@ -199,21 +216,31 @@ class EngineCluster {
   // Per-engine fields, stored as component field * n_engines + engine.
   enum Field : int {
     kCmdOn, kCmdThrottle, kCmdPitch, kCmdYaw, kThrottle, kRunLevel, kPitch, kYaw, kFailed,
-    kMassFlow, kThrustVac, kPressureArea, kFlowScale, kVeScale, kBiasPitch, kBiasYaw, kNumFields
+    kMassFlow, kThrustVac, kPressureArea, kFlowScale, kVeScale, kBiasPitch, kBiasYaw, kGimbalBiasPitch,
+    kGimbalBiasYaw, kNumFields
   };
+  // Per-lane (not per-engine) dispersions.
+  enum LaneCol : int { kThrottleTauScale, kGimbalTauScale, kNumLaneCols };
   // Per-lane scratch components.
   enum Scratch : int {
-    kCosPitch, kSinPitch, kCosYaw, kSinYaw, kTotalFlow, kLagTarget, kLagError, kLagDecay, kPitchEff, kYawEff, kNumScratch
+    kCosPitch, kSinPitch, kCosYaw, kSinYaw, kTotalFlow, kLagTarget, kLagError, kLagDecay, kPitchEff, kYawEff, kZero,
+    kNumScratch
   };
   double* col(int field, int e) const { return state_.col(field * n_engines_ + e); }
-  /// y <- rate_limited_lag_step(y, clamp(command, lo, hi), ...) for lanes 0..n-1, vectorised.
-  void lag_step_lanes(double* y, const double* command, double lo, double hi, double tau_s, double rate_max,
-                      double dt_s, int n);
+  /// y <- rate_limited_lag_step(y, clamp(command + bias, lo, hi), tau_s * tau_scale, ...) for lanes
+  /// 0..n-1, vectorised; `bias` may be null (no bias).
+  void lag_step_lanes(double* y, const double* command, const double* bias, double lo, double hi, double tau_s,
+                      const double* tau_scale, double rate_max, double dt_s, int n);
 
   EngineClusterConfig config_;
   int n_engines_;
   BatchState state_;
+  BatchState lane_;  ///< per-lane dispersions (LaneCol)
   BatchState scratch_;
+  // Work arrays of allocate_gimbals(), sized once (n_engines_ and 2 n_engines_).
+  std::vector<double> alloc_thrust_;
+  std::vector<Eigen::Vector3d> alloc_arm_;
+  std::vector<double> alloc_u_py_, alloc_u_roll_;
 };
 
 }  // namespace touchdown::core
