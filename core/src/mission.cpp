@@ -254,7 +254,7 @@ struct MissionBatch::Impl {
   Impl(const MissionConfig& mission, std::vector<LaneInputs> lanes, MissionOptions opts);
   void set_mass_properties();
   void compute_loads(double h);
-  void sense_and_navigate(double t, double h);
+  void sense_and_navigate(double t, double h, int substeps);
   void gnc(double t, double h_gnc);
   void gnc_lane(int i, double t, double h_gnc);
   void rcs_phase_plane(int i, const Vec3& d_B, bool roll_only, const Vec3& w_B);
@@ -552,7 +552,7 @@ void MissionBatch::Impl::compute_loads(double h) {
   }
 }
 
-void MissionBatch::Impl::sense_and_navigate(double t, double h) {
+void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
   for (int i = 0; i < n; ++i) {
     const std::size_t ui = static_cast<std::size_t>(i);
     if (phase[ui] == MissionPhase::finished) continue;
@@ -577,7 +577,19 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h) {
       truth.f_B_mps2 = f_B;
       filter.set_truth(truth);
     } else {
-      const ImuSample sample = imu[ui]->measure(t - h, f_B, w);
+      // The IMU samples at its own rate 1/h_imu (h = substeps h_imu): over a coarse step the mean
+      // of its samples is the measurement over the step (white noise N / sqrt(h), biases averaged).
+      const double h_imu = h / substeps;
+      ImuSample sample = imu[ui]->measure(t - h, f_B, w);
+      for (int j = 1; j < substeps; ++j) {
+        const ImuSample more = imu[ui]->measure(t - h + j * h_imu, f_B, w);
+        sample.f_B_mps2 += more.f_B_mps2;
+        sample.w_IB_B_radps += more.w_IB_B_radps;
+      }
+      if (substeps > 1) {
+        sample.f_B_mps2 /= substeps;
+        sample.w_IB_B_radps /= substeps;
+      }
       filter.propagate(sample, h);
       gnss[ui]->observe(t, p, v);
       GnssFix fix;
@@ -1706,15 +1718,25 @@ void MissionBatch::run() {
   const double out_rate = s.options.output_rate_hz > 0 ? s.options.output_rate_hz : s.m.run.output_rate_hz;
   const long out_every = std::max(1L, std::lround(1.0 / (out_rate * h)));
   const long max_steps = static_cast<long>(std::ceil(s.m.limits.max_time_s / h)) + 1;
+  // Coast window (MissionRunConfig): steps of `coarse` fine steps between coast_from_s and
+  // coast_until_s, begun on the coarse grid; the same for every run.
+  const long coarse = s.m.run.coast_step_s > 0 ? std::max(1L, std::lround(s.m.run.coast_step_s / h)) : 1;
+  const long coast_from = coarse > 1 ? static_cast<long>(std::ceil(s.m.run.coast_from_s / h - 1e-9)) : 0;
+  const long coast_until = coarse > 1 ? static_cast<long>(std::floor(s.m.run.coast_until_s / h + 1e-9)) : 0;
   auto f = [&](double t, const StateView& xs, const StateView& dxs) { s.dyn->derivative(t, xs, dxs); };
   // First evaluation: air data for the first loads and sensor sample.
   {
     BatchState dx(s.np, kNumRigidStates);
     s.dyn->derivative(0.0, s.x.view(), dx.view());
   }
-  for (long k = 0; k < max_steps; ++k) {
+  long k = 0;  // fine steps done
+  while (k < max_steps) {
+    const long r = (coarse > 1 && k >= coast_from && k % coarse == 0 && k + coarse <= coast_until) ? coarse : 1;
     const double t = static_cast<double>(k) * h;
-    if (k % gnc_every == 0) s.gnc(t, static_cast<double>(gnc_every) * h);
+    const double hk = static_cast<double>(r) * h;
+    // GNC and rows on the fine grid; a coarse step lands on it (coast_step_s is a multiple or a
+    // divisor of the GNC period: validated), and the GNC period is then the longer of the two.
+    if (k % gnc_every == 0) s.gnc(t, static_cast<double>(std::max(gnc_every, r)) * h);
     if (k % out_every == 0)
       for (int i = 0; i < s.n; ++i)
         if (s.phase[static_cast<std::size_t>(i)] != MissionPhase::finished) s.record_row(i, t);
@@ -1722,13 +1744,14 @@ void MissionBatch::run() {
     for (int i = 0; i < s.n; ++i) any = any || s.phase[static_cast<std::size_t>(i)] != MissionPhase::finished;
     if (!any) break;
     s.set_mass_properties();
-    s.compute_loads(h);
-    s.rk4->step(f, t, h, s.x.view(), s.active.data());
+    s.compute_loads(hk);
+    s.rk4->step(f, t, hk, s.x.view(), s.active.data());
     s.evaluations += 4;
-    s.mass->consume(s.engines->total_mass_flow_kgps(), h);
-    s.engines->advance(h);
-    if (s.fins) s.fins->advance(h);
-    const double t_next = static_cast<double>(k + 1) * h;
+    s.mass->consume(s.engines->total_mass_flow_kgps(), hk);
+    s.engines->advance(hk);
+    if (s.fins) s.fins->advance(hk);
+    k += r;
+    const double t_next = static_cast<double>(k) * h;
     // A lane whose state is no longer finite stops here, before sensors and guidance see it.
     for (int i = 0; i < s.n; ++i) {
       const std::size_t ui = static_cast<std::size_t>(i);
@@ -1737,7 +1760,7 @@ void MissionBatch::run() {
       for (int c = 0; c < kNumRigidStates; ++c) finite = finite && std::isfinite(s.x.at(c, i));
       if (!finite) s.finish(i, t_next, Outcome::numerical_failure, "the rigid-body state became non-finite");
     }
-    s.sense_and_navigate(t_next, h);
+    s.sense_and_navigate(t_next, hk, static_cast<int>(r));
     {
       StateView xv = s.x.view();
       xv.n = s.n;

@@ -257,7 +257,10 @@ void parse_run(TomlReader& reader, const toml::table& t, MissionRunConfig& r) {
   read_fields(reader, t, "run",
               {{"step_s", &r.step_s, 1.0, [](double v) { return v > 0 && v <= 0.05; }, "in (0, 0.05] s", "seconds"},
                {"output_rate_hz", &r.output_rate_hz, 1.0, positive, "> 0 Hz", "Hz"},
-               {"t_start_since_j2000_s", &r.t_start_since_j2000_s, 1.0, any, "seconds", "seconds since J2000"}});
+               {"t_start_since_j2000_s", &r.t_start_since_j2000_s, 1.0, any, "seconds", "seconds since J2000"},
+               {"coast_step_s", &r.coast_step_s, 1.0, [](double v) { return v >= 0 && v <= 0.1; }, "in [0, 0.1] s (0: no coast window)", "seconds"},
+               {"coast_from_s", &r.coast_from_s, 1.0, non_negative, ">= 0 s", "seconds"},
+               {"coast_until_s", &r.coast_until_s, 1.0, non_negative, ">= 0 s", "seconds"}});
 }
 
 void parse_failures(TomlReader& reader, const toml::table& root, std::vector<EngineFailure>& out, int n_engines) {
@@ -364,6 +367,18 @@ MissionConfig parse_mission(const std::string& text, const std::string& file, co
   if (std::fabs(rate / m.control.gnc_rate_hz - std::round(rate / m.control.gnc_rate_hz)) > 1e-6)
     reader.add(root.get("control"), "control.gnc_rate_hz",
                "must divide the step rate 1/run.step_s = " + std::to_string(rate) + " Hz");
+  if (m.run.coast_step_s > 0) {
+    const double ratio = m.run.coast_step_s / m.run.step_s;
+    const double gnc_steps = rate / m.control.gnc_rate_hz;
+    if (std::fabs(ratio - std::round(ratio)) > 1e-6 || std::round(ratio) < 1)
+      reader.add(root.get("run"), "run.coast_step_s", "must be a whole multiple of run.step_s = " + std::to_string(m.run.step_s) + " s");
+    else if (std::fmod(std::round(ratio), std::round(gnc_steps)) != 0 && std::fmod(std::round(gnc_steps), std::round(ratio)) != 0)
+      reader.add(root.get("run"), "run.coast_step_s",
+                 "must be a multiple or a divisor of the GNC period 1/control.gnc_rate_hz = " +
+                     std::to_string(1.0 / m.control.gnc_rate_hz) + " s");
+    if (!(m.run.coast_until_s > m.run.coast_from_s))
+      reader.add(root.get("run"), "run.coast_until_s", "must be > run.coast_from_s (the coast window's start)");
+  }
   if (m.environment.earth.shape != EarthShape::wgs84_ellipsoid)
     reader.add(root.get("environment"), "environment.earth", "a mission flies over the WGS-84 ellipsoid");
   if (issues.size() == 0) {

@@ -53,7 +53,7 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
                            "[ascent]\nqbar_limit_pa = -5.0\nmeco_propellant_kg = 1e4\nbogus_key = 1\ncross_track_max_deg = 12.0\n"
                            "[entry_burn]\nengines = [1, 12]\n[descent]\nzem_gain = -1.0\nwind_forecast = \"yes\"\n"
                            "[landing_burn]\nsensed_disturbance = 1\ngravity_turn_height_m = -10.0\nschedule_bounds_divert_only = 0\n"
-                           "[[failures]]\nengine = 3\n";
+                           "[run]\ncoast_step_s = 0.03\ncoast_from_s = 200.0\n[[failures]]\nengine = 3\n";
   try {
     (void)parse_mission(text, "bad.toml", source("data/missions"));
     FAIL() << "expected InputError";
@@ -73,7 +73,38 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
     EXPECT_NE(what.find("landing_burn.sensed_disturbance"), std::string::npos) << what;
     EXPECT_NE(what.find("landing_burn.gravity_turn_height_m"), std::string::npos) << what;
     EXPECT_NE(what.find("landing_burn.schedule_bounds_divert_only"), std::string::npos) << what;
+    // The coast window: its step must fit the GNC period (0.03 s against 0.02 s) and it must end.
+    EXPECT_NE(what.find("run.coast_step_s"), std::string::npos) << what;
+    EXPECT_NE(what.find("multiple or a divisor of the GNC period"), std::string::npos) << what;
+    EXPECT_NE(what.find("run.coast_until_s"), std::string::npos) << what;
   }
+}
+
+TEST(Mission, CoastWindowStepsCoarselyAndChangesTheLandingLittle) {
+  // The drone-ship mission steps at 0.1 s from 200 s to 380 s (run.coast_*): 1800 fine steps of
+  // 0.02 s become 360, i.e. 4 x 1440 fewer derivative evaluations, and the flight lands as before.
+  const MissionConfig windowed = load_mission(source("data/missions/asds.toml"));
+  ASSERT_GT(windowed.run.coast_step_s, 0.0);
+  MissionConfig fine = windowed;
+  fine.run.coast_step_s = 0.0;
+  MissionBatch a(windowed, {LaneInputs{}}), b(fine, {LaneInputs{}});
+  a.run();
+  b.run();
+  const double ratio = windowed.run.coast_step_s / windowed.run.step_s;
+  const double fine_steps = (windowed.run.coast_until_s - windowed.run.coast_from_s) / windowed.run.step_s;
+  const long saved = 4 * std::lround(fine_steps - fine_steps / ratio);
+  // Both flights end within a step of each other: compare the evaluations over the same span.
+  const long tail = std::lround(std::fabs(a.record(0).t_end_s - b.record(0).t_end_s) / windowed.run.step_s) * 4 + 4;
+  EXPECT_NEAR(static_cast<double>(b.derivative_evaluations() - a.derivative_evaluations()), static_cast<double>(saved),
+              static_cast<double>(tail));
+  EXPECT_EQ(a.record(0).outcome, Outcome::landed);
+  EXPECT_EQ(b.record(0).outcome, Outcome::landed);
+  EXPECT_LT(std::hypot(a.record(0).touchdown_north_m - b.record(0).touchdown_north_m,
+                       a.record(0).touchdown_east_m - b.record(0).touchdown_east_m),
+            1.0);
+  const double t_entry_a = a.record(0).event_t_s[static_cast<std::size_t>(MissionEvent::entry_burn_start)];
+  const double t_entry_b = b.record(0).event_t_s[static_cast<std::size_t>(MissionEvent::entry_burn_start)];
+  EXPECT_NEAR(t_entry_a, t_entry_b, 0.1);  // the GNC runs at 10 Hz in the window
 }
 
 TEST(Mission, NominalDroneShipFlightRunsEveryPhaseInOrderToTouchdown) {

@@ -179,6 +179,14 @@ struct MissionRunConfig {
   double step_s = 0.01;          ///< [s] fixed RK4 step
   double output_rate_hz = 10.0;  ///< [Hz] trajectory rows
   double t_start_since_j2000_s = 0.0;
+  /// Coast window: from coast_from_s to coast_until_s of mission time every lane steps (and runs its
+  /// GNC) at coast_step_s instead of step_s: the window is the same for every run, so a run's
+  /// steps never depend on the other runs of its batch. Meant for the unpowered coast between the
+  /// flip and the entry burn; a lane that burns inside it still flies, at the coarser rate.
+  /// coast_step_s = 0: no window. A multiple of step_s, at most 0.1 s (the navigation filter's
+  /// largest step).
+  double coast_step_s = 0.0;
+  double coast_from_s = 0.0, coast_until_s = 0.0;  ///< [s] mission time
 };
 
 /// An engine failing at a given time.
