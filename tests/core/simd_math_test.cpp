@@ -178,12 +178,96 @@ TEST(SimdMath, Atan2SignedZerosInfinitiesAndNaNAsLibm) {
 // Scalar reference calls that the compiler cannot fold into the vector loop below.
 [[gnu::noinline]] void scalar_sincos(double x, double& s, double& c) { sm::sincos(x, s, c); }
 [[gnu::noinline]] double scalar_atan2(double y, double x) { return sm::atan2(y, x); }
+[[gnu::noinline]] double scalar_log(double x) { return sm::log(x); }
+[[gnu::noinline]] double scalar_exp(double x) { return sm::exp(x); }
+
+TEST(SimdMath, LogWithin2UlpOfLibmOnRandomArgumentsOfAllMagnitudesAndNearOne) {
+  // fdlibm's e_log.c states < 1 ulp of the exact value; glibc is within 1 ulp: at most 2 apart.
+  Worst w;
+  std::mt19937_64 gen(11);
+  std::uniform_real_distribution<double> mantissa(1.0, 2.0);
+  std::uniform_int_distribution<int> exponent(-1074, 1023);
+  for (int k = 0; k < 400000; ++k) {
+    const double x = std::ldexp(mantissa(gen), exponent(gen));
+    if (x == 0.0 || std::isinf(x)) continue;
+    w.add(ulp_error(sm::log(x), std::log(x)), x);
+  }
+  // Near 1 (relative accuracy of a small result) and across fdlibm's form switch (mantissa bits
+  // 0x6147a and 0x6b851, 1 + f about 1.38 and 1.42) and the sqrt(2) normalisation boundary.
+  std::uniform_real_distribution<double> near_one(-1e-3, 1e-3);
+  for (int k = 0; k < 100000; ++k) {
+    const double x = 1.0 + near_one(gen);
+    w.add(ulp_error(sm::log(x), std::log(x)), x);
+  }
+  for (const double centre : {1.0 + 0x6147a / 0x1p20, 1.0 + 0x6b851 / 0x1p20, std::sqrt(2.0), std::sqrt(0.5),
+                              0.075, 0.5, 1.0}) {
+    double x = centre;
+    for (int k = 0; k < 2000; ++k) x = std::nextafter(x, 0.0);
+    for (int k = 0; k < 4000; ++k, x = std::nextafter(x, 2.0)) w.add(ulp_error(sm::log(x), std::log(x)), x);
+  }
+  std::printf("log: worst %.3f ulp at %a\n", w.ulp, w.arg);
+  EXPECT_LE(w.ulp, kMaxUlp) << "at " << w.arg;
+  EXPECT_EQ(sm::log(1.0), 0.0);
+  EXPECT_EQ(sm::log(2.0), std::log(2.0));
+  EXPECT_EQ(sm::log(0x1p-1074), std::log(0x1p-1074));  // smallest subnormal
+}
+
+TEST(SimdMath, LogOfZeroInfinityNegativeAndNaNAsLibm) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(sm::log(0.0), -kInf);
+  EXPECT_EQ(sm::log(-0.0), -kInf);
+  EXPECT_EQ(sm::log(kInf), kInf);
+  EXPECT_TRUE(std::isnan(sm::log(-1.0)));
+  EXPECT_TRUE(std::isnan(sm::log(-kInf)));
+  EXPECT_TRUE(std::isnan(sm::log(std::numeric_limits<double>::quiet_NaN())));
+  EXPECT_TRUE(std::isnan(sm::log(-0x1p-1074)));
+}
+
+TEST(SimdMath, ExpWithin2UlpOfLibmOverTheWholeRangeIncludingSubnormalResults) {
+  Worst w;
+  std::mt19937_64 gen(13);
+  std::uniform_real_distribution<double> wide(-745.2, 709.8), small(-1.0, 1.0), tiny_exp(-60.0, -1.0);
+  for (int k = 0; k < 300000; ++k) {
+    const double x = wide(gen);
+    w.add(ulp_error(sm::exp(x), std::exp(x)), x);
+  }
+  for (int k = 0; k < 100000; ++k) {
+    const double x = small(gen) * std::pow(2.0, tiny_exp(gen));  // near 0: exp(x) ~ 1 + x
+    w.add(ulp_error(sm::exp(x), std::exp(x)), x);
+  }
+  // Around the reduction's half-integer boundaries x / ln2 = m + 1/2 and the range ends.
+  for (const double centre : {0.5 * std::log(2.0), 1.5 * std::log(2.0), -0.5 * std::log(2.0), 700.5 * std::log(2.0),
+                              -1022.5 * std::log(2.0), 709.78, -708.39, -745.0}) {
+    double x = centre;
+    for (int k = 0; k < 1000; ++k) x = std::nextafter(x, -1e9);
+    for (int k = 0; k < 2000; ++k, x = std::nextafter(x, 1e9)) w.add(ulp_error(sm::exp(x), std::exp(x)), x);
+  }
+  std::printf("exp: worst %.3f ulp at %a\n", w.ulp, w.arg);
+  EXPECT_LE(w.ulp, kMaxUlp) << "at " << w.arg;
+  EXPECT_EQ(sm::exp(0.0), 1.0);
+  EXPECT_EQ(sm::exp(-0.0), 1.0);
+  EXPECT_LE(ulp_error(sm::exp(1.0), std::exp(1.0)), 1.0);
+}
+
+TEST(SimdMath, ExpOverflowUnderflowInfinitiesAndNaNAsLibm) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(sm::exp(709.78), std::exp(709.78));  // largest results stay finite
+  EXPECT_TRUE(std::isfinite(sm::exp(0x1.62e42fefa39efp+9)));
+  EXPECT_EQ(sm::exp(709.8), kInf);
+  EXPECT_EQ(sm::exp(1e300), kInf);
+  EXPECT_EQ(sm::exp(kInf), kInf);
+  EXPECT_EQ(sm::exp(-745.0), std::exp(-745.0));  // the smallest subnormal, 2^-1074
+  EXPECT_EQ(sm::exp(-745.2), 0.0);
+  EXPECT_EQ(sm::exp(-1e300), 0.0);
+  EXPECT_EQ(sm::exp(-kInf), 0.0);
+  EXPECT_TRUE(std::isnan(sm::exp(std::numeric_limits<double>::quiet_NaN())));
+}
 
 TEST(SimdMath, VectorisedLaneLoopMatchesScalarCallsBitForBit) {
   // Lane loops call these functions under `omp simd`: every lane must get the scalar result, so a
   // flight does not depend on its batch or its position in it.
   constexpr int kN = 1003;  // not a multiple of the vector width: exercises the remainder too
-  std::vector<double> x(kN), y(kN), s(kN), c(kN), a(kN);
+  std::vector<double> x(kN), y(kN), s(kN), c(kN), a(kN), l(kN), e(kN);
   std::mt19937_64 gen(3);
   std::uniform_real_distribution<double> u(-40.0, 40.0);
   for (int i = 0; i < kN; ++i) {
@@ -195,10 +279,14 @@ TEST(SimdMath, VectorisedLaneLoopMatchesScalarCallsBitForBit) {
   double* __restrict pa = a.data();
   const double* __restrict px = x.data();
   const double* __restrict py = y.data();
+  double* __restrict pl = l.data();
+  double* __restrict pe = e.data();
 #pragma omp simd
   for (int i = 0; i < kN; ++i) {
     sm::sincos(px[i], ps[i], pc[i]);
     pa[i] = sm::atan2(py[i], px[i]);
+    pl[i] = sm::log(std::fabs(px[i]) * 1e-3);
+    pe[i] = sm::exp(px[i] * py[i]);
   }
   for (int i = 0; i < kN; ++i) {
     double s1, c1;
@@ -206,6 +294,8 @@ TEST(SimdMath, VectorisedLaneLoopMatchesScalarCallsBitForBit) {
     ASSERT_EQ(std::bit_cast<std::uint64_t>(s[i]), std::bit_cast<std::uint64_t>(s1)) << i;
     ASSERT_EQ(std::bit_cast<std::uint64_t>(c[i]), std::bit_cast<std::uint64_t>(c1)) << i;
     ASSERT_EQ(std::bit_cast<std::uint64_t>(a[i]), std::bit_cast<std::uint64_t>(scalar_atan2(y[i], x[i]))) << i;
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(l[i]), std::bit_cast<std::uint64_t>(scalar_log(std::fabs(x[i]) * 1e-3))) << i;
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(e[i]), std::bit_cast<std::uint64_t>(scalar_exp(x[i] * y[i]))) << i;
   }
 }
 

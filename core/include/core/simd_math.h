@@ -1,5 +1,5 @@
 #pragma once
-// Branch-free sin, cos, sincos and atan2 for double that g++ vectorises inside `#pragma omp simd`
+// Branch-free sin, cos, sincos, atan2, log and exp for double that g++ vectorises inside `#pragma omp simd`
 // lane loops without -ffast-math.
 //
 // Why: glibc's sin/cos/atan2 are scalar calls, and Eigen 3.4's ArrayXd::sin()/cos() fall back to
@@ -28,6 +28,18 @@
 //   (mpmath.chebyfit; scripts/simd_math_coefficients.py reproduces the coefficients), relative
 //   error 7.1e-18 with the coefficients rounded to double. The octant is put back as
 //   k pi/4 +- atan(t_r), k = 0..4, with k pi/4 in hi + lo parts, and the sign of y copied on.
+// - log: fdlibm's e_log.c (Sun Microsystems 1993; the algorithm of glibc's old ieee754 log and of
+//   musl): x = 2^k (1 + f) with sqrt(2)/2 <= 1 + f < sqrt(2), s = f / (2 + f), log(1 + f) =
+//   2 atanh(s) = f - s (f - R(s^2)) with R a degree-7 Remez polynomial in s^2 (coefficients Lg1..Lg7
+//   of e_log.c, error < 2^-58.45), then k ln2 with ln2 in hi + lo parts; fdlibm's two forms of the
+//   last step (with hfsq = f^2 / 2 for 1 + f near sqrt(2) or sqrt(2)/2) are both computed and
+//   selected, subnormals are scaled by 2^54 first, and the exponent is taken with integer bit
+//   operations and turned into a double without an int-to-double conversion (all selects).
+// - exp: fdlibm's e_exp.c: x = k ln2 + r, k = nearest integer to x / ln2, |r| <= ln2 / 2 with ln2
+//   in hi + lo parts (k ln2_hi exact), exp(r) = 1 + 2r / (2 - c), c = r - r^2 P(r^2) with P the
+//   degree-5 Remez polynomial P1..P5 of e_exp.c (error < 2^-59), then the scaling by 2^k as two
+//   exact powers of two 2^k1 2^k2 built from bits (one rounding, also for subnormal results).
+//   fdlibm's special cases for k = 0 and |x| < 2^-28 are the general formula's values there.
 //
 // Validity and accuracy (tests/core/simd_math_test.cpp checks these bounds against glibc's
 // std::sin/cos/atan2 on dense and random samples; glibc itself is within 1 ulp of the exact
@@ -42,7 +54,17 @@
 //   the folded argument (t - 1) / (t + 1) is rounded twice). NaN in either argument gives NaN; one
 //   infinite argument gives the limit angle; both infinite give NaN (std::atan2 gives a multiple
 //   of pi/4).
+// - log: all x >= 0 and +inf, including subnormals: within 2 ulp of std::log (fdlibm states < 1 ulp
+//   of the exact value; measured: at most 1 ulp on 5e5 random and 2.8e4 boundary arguments);
+//   log(+-0) = -inf, log(+inf) = +inf, log(x < 0) and log(NaN) = NaN.
+// - exp: all x: within 2 ulp of std::exp (fdlibm states < 1 ulp of the exact value; measured: at
+//   most 1 ulp on 4e5 random and 1.6e4 boundary arguments), subnormal results counted in units
+//   of the subnormal spacing;
+//   x > 709.78 gives +inf, x < -745.13 gives +0, exp(-inf) = 0, exp(+inf) = +inf, NaN gives NaN.
 // - Results are identical whatever the loop or batch size: no lane-dependent code paths.
+//
+// Cost in a 64-lane loop on this machine (noisy VM, one run): exp 1.1 ns vs glibc 7.3 ns, log
+// 1.6 ns vs 5.8 ns per element. Both vectorise with g++ 12 (-fopt-info-vec).
 //
 // The compiler may contract a * b + c into an FMA (g++'s default -ffp-contract=fast for C++);
 // every product in the error-free steps is exact, so contraction changes nothing there, and in
@@ -50,6 +72,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 namespace touchdown::core::simd_math {
 
@@ -180,6 +203,74 @@ inline double atan2(double y, double x) {
   const double a_lo = a_hi * z * p;
   const double angle = c_hi + (a_hi + (a_lo + c_lo));
   return std::copysign(angle, y);
+}
+
+/// Natural logarithm of x; see the file comment for the method (fdlibm e_log.c) and accuracy.
+inline double log(double x) {
+  constexpr double kLn2Hi = 0x1.62e42feep-1, kLn2Lo = 0x1.a39ef35793c76p-33;  // ln 2 = hi + lo, hi with 32 bits
+  constexpr double kLg1 = 0x1.5555555555593p-1, kLg2 = 0x1.999999997fa04p-2, kLg3 = 0x1.2492494229359p-2,
+                   kLg4 = 0x1.c71c51d8e78afp-3, kLg5 = 0x1.7466496cb03dep-3, kLg6 = 0x1.39a09d078c69fp-3,
+                   kLg7 = 0x1.2f112df3e5244p-3;
+  const bool subnormal = x < 0x1p-1022;  // also 0, negatives: fixed up at the end
+  const double xs = subnormal ? x * 0x1p54 : x;
+  const std::uint64_t bits = std::bit_cast<std::uint64_t>(xs);
+  const std::uint64_t high = bits >> 32;
+  const std::uint64_t mantissa_high = high & 0xfffffu;
+  // i = 2^20 when the mantissa is >= sqrt(2) - 1 (then 1 + f is halved and k raised by one).
+  const std::uint64_t i = (mantissa_high + 0x95f64u) & 0x100000u;
+  const std::uint64_t high_normalised = mantissa_high | (i ^ 0x3ff00000u);
+  const double xr = std::bit_cast<double>((high_normalised << 32) | (bits & 0xffffffffu));
+  const std::uint64_t biased_k = ((high >> 20) & 0x7ffu) + (i >> 20);
+  // 2^52 + biased_k exactly, minus 2^52: the biased exponent as a double (biased_k < 2^12).
+  const double dk = (std::bit_cast<double>(0x4330000000000000u | biased_k) - 0x1p52) - (subnormal ? 1077.0 : 1023.0);
+  const double f = xr - 1.0;
+  const double s = f / (2.0 + f);
+  const double z = s * s;
+  const double w = z * z;
+  const double t1 = w * (kLg2 + w * (kLg4 + w * kLg6));
+  const double t2 = z * (kLg1 + w * (kLg3 + w * (kLg5 + w * kLg7)));
+  const double r = t2 + t1;
+  const double hfsq = 0.5 * f * f;
+  // fdlibm takes the hfsq form for mantissa bits in [0x6147a, 0x6b851] (1 + f near sqrt(2) or
+  // sqrt(2)/2, |f| > 0.29), the other form elsewhere; with k = 0 both reduce to its k == 0 forms.
+  const bool near_sqrt2 = mantissa_high >= 0x6147au && mantissa_high <= 0x6b851u;
+  const double with_hfsq = dk * kLn2Hi - ((hfsq - (s * (hfsq + r) + dk * kLn2Lo)) - f);
+  const double without = dk * kLn2Hi - ((s * (f - r) - dk * kLn2Lo) - f);
+  const double finite = near_sqrt2 ? with_hfsq : without;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const double positive = x < kInf ? finite : x;                                  // +inf -> +inf
+  return x > 0.0 ? positive : (x == 0.0 ? -kInf : std::numeric_limits<double>::quiet_NaN());  // NaN, x < 0 -> NaN
+}
+
+/// e^x; see the file comment for the method (fdlibm e_exp.c) and accuracy.
+inline double exp(double x) {
+  constexpr double kInvLn2 = 0x1.71547652b82fep+0;
+  constexpr double kLn2Hi = 0x1.62e42feep-1, kLn2Lo = 0x1.a39ef35793c76p-33;  // as in log()
+  constexpr double kP1 = 0x1.555555555553ep-3, kP2 = -0x1.6c16c16bebd93p-9, kP3 = 0x1.1566aaf25de2cp-14,
+                   kP4 = -0x1.bbd41c5d26bf1p-20, kP5 = 0x1.6376972bea4d0p-25;
+  constexpr double kOverflow = 0x1.62e42fefa39efp+9;    // 709.78..., largest x with a finite e^x
+  constexpr double kUnderflow = -0x1.74910d52d3051p+9;  // -745.13..., below: e^x rounds to 0
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  // Clamped copy so that k and the powers of two stay in range; the selects at the end give the
+  // out-of-range and NaN results.
+  const double xc = x > kOverflow ? kOverflow : (x < kUnderflow ? kUnderflow : x);
+  const double kd = (xc * kInvLn2 + detail::kRoundMagic) - detail::kRoundMagic;  // nearest integer
+  const double hi = xc - kd * kLn2Hi;  // exact: kd has <= 11 bits, kLn2Hi 32
+  const double lo = kd * kLn2Lo;
+  const double r = hi - lo;
+  const double t = r * r;
+  const double c = r - t * (kP1 + t * (kP2 + t * (kP3 + t * (kP4 + t * kP5))));
+  const double y = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi);
+  // 2^k = 2^k1 2^k2 with k1 = round(k / 2), both normal for k in [-1075, 1024].
+  const double k1 = (kd * 0.5 + detail::kRoundMagic) - detail::kRoundMagic;
+  const double k2 = kd - k1;
+  auto pow2 = [](double k) {  // 2^k for integral |k| <= 1022, from the bits of k + 1.5 * 2^52
+    const std::uint64_t low = std::bit_cast<std::uint64_t>(k + detail::kRoundMagic) & 0xfffffffffffffu;
+    return std::bit_cast<double>((low - 0x8000000000000u + 1023u) << 52);
+  };
+  const double scaled = y * pow2(k1) * pow2(k2);
+  const double in_range = x > kOverflow ? kInf : (x < kUnderflow ? 0.0 : scaled);
+  return x == x ? in_range : x;  // NaN stays NaN
 }
 
 }  // namespace touchdown::core::simd_math
