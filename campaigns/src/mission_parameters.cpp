@@ -64,6 +64,16 @@ std::vector<Entry> entries(const core::MissionConfig& mission) {
              {-0.1, 0.1, false, false, "a misalignment is a small angle, |x| <= 0.1 rad"}),
       vector("engine_misalignment_yaw_rad", "rad", 0.0, "thrust axis misalignment of each engine, yaw gimbal axis",
              {-0.1, 0.1, false, false, "a misalignment is a small angle, |x| <= 0.1 rad"}),
+      vector("engine_gimbal_bias_pitch_rad", "rad", 0.0, "gimbal actuator null offset of each engine, pitch axis (before the gimbal limit)",
+             {-0.1, 0.1, false, false, "a gimbal bias is a small angle, |x| <= 0.1 rad"}),
+      vector("engine_gimbal_bias_yaw_rad", "rad", 0.0, "gimbal actuator null offset of each engine, yaw axis (before the gimbal limit)",
+             {-0.1, 0.1, false, false, "a gimbal bias is a small angle, |x| <= 0.1 rad"}),
+      scalar("throttle_lag_scale", "1", 1.0, "throttle actuator time constant / nominal (every engine)",
+             {0.0, 10.0, true, false, "a lag scale must be in (0, 10]"}),
+      scalar("gimbal_lag_scale", "1", 1.0, "gimbal actuator time constant / nominal (every engine)",
+             {0.0, 10.0, true, false, "a lag scale must be in (0, 10]"}),
+      scalar("grid_fin_lag_scale", "1", 1.0, "grid-fin actuator time constant / nominal (every fin)",
+             {0.0, 10.0, true, false, "a lag scale must be in (0, 10]"}),
       scalar("dry_mass_delta_kg", "kg", 0.0, "dry mass added at the dry centre of mass (nominal dry mass " + dry_text + " kg)",
              {-dry_kg, kInf, true, false, "the dry mass (" + dry_text + " kg nominal) must stay > 0"}),
       scalar("propellant_load_scale", "1", 1.0, "LOX and RP-1 loads / nominal",
@@ -266,6 +276,11 @@ MissionDispersions::MissionDispersions(const core::MissionConfig& mission, const
   c_isp_ = sampler_.column_index("engine_isp_scale[0]");
   c_mis_pitch_ = sampler_.column_index("engine_misalignment_pitch_rad[0]");
   c_mis_yaw_ = sampler_.column_index("engine_misalignment_yaw_rad[0]");
+  c_bias_pitch_ = sampler_.column_index("engine_gimbal_bias_pitch_rad[0]");
+  c_bias_yaw_ = sampler_.column_index("engine_gimbal_bias_yaw_rad[0]");
+  c_throttle_lag_ = sampler_.column_index("throttle_lag_scale");
+  c_gimbal_lag_ = sampler_.column_index("gimbal_lag_scale");
+  c_fin_lag_ = sampler_.column_index("grid_fin_lag_scale");
   c_dry_ = sampler_.column_index("dry_mass_delta_kg");
   c_prop_ = sampler_.column_index("propellant_load_scale");
   c_cg_y_ = sampler_.column_index("cg_offset_y_m");
@@ -328,7 +343,12 @@ core::LaneInputs MissionDispersions::lane_inputs(std::uint64_t i_run, std::span<
     in.engine_flow_scale[ue] = x[c_thrust_ + ue] / isp;
     in.engine_misalignment_pitch_rad[ue] = x[c_mis_pitch_ + ue];
     in.engine_misalignment_yaw_rad[ue] = x[c_mis_yaw_ + ue];
+    in.engine_gimbal_bias_pitch_rad[ue] = x[c_bias_pitch_ + ue];
+    in.engine_gimbal_bias_yaw_rad[ue] = x[c_bias_yaw_ + ue];
   }
+  in.throttle_lag_scale = x[c_throttle_lag_];
+  in.gimbal_lag_scale = x[c_gimbal_lag_];
+  in.grid_fin_lag_scale = x[c_fin_lag_];
   in.dry_mass_delta_kg = x[c_dry_];
   in.propellant_load_scale = x[c_prop_];
   in.cg_offset_y_m = x[c_cg_y_];

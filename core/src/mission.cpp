@@ -417,14 +417,21 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
       engines->exhaust_velocity_scale(e)[i] = li.engine_isp_scale[static_cast<std::size_t>(e)];
       engines->misalignment_pitch_rad(e)[i] = li.engine_misalignment_pitch_rad[static_cast<std::size_t>(e)];
       engines->misalignment_yaw_rad(e)[i] = li.engine_misalignment_yaw_rad[static_cast<std::size_t>(e)];
+      engines->gimbal_bias_pitch_rad(e)[i] = li.engine_gimbal_bias_pitch_rad[static_cast<std::size_t>(e)];
+      engines->gimbal_bias_yaw_rad(e)[i] = li.engine_gimbal_bias_yaw_rad[static_cast<std::size_t>(e)];
     }
+    engines->throttle_time_constant_scale()[i] = li.throttle_lag_scale;
+    engines->gimbal_time_constant_scale()[i] = li.gimbal_lag_scale;
     mass->lox_kg()[i] *= li.propellant_load_scale;
     mass->rp1_kg()[i] *= li.propellant_load_scale;
     dyn->ca_scale()[i] = li.ca_scale;
     dyn->cn_scale()[i] = li.cn_scale;
     dyn->density_scale()[i] = li.density_scale;
     dyn->cm_scale()[i] = li.cm_scale;
-    if (fins) fins->coefficient_scale()[i] = li.grid_fin_scale;
+    if (fins) {
+      fins->coefficient_scale()[i] = li.grid_fin_scale;
+      fins->time_constant_scale()[i] = li.grid_fin_lag_scale;
+    }
     if (li.has_wind) dyn->set_lane_wind(i, li.wind);
     if (m.descent.wind_forecast) {
       forecast_profiles[ui] = li.has_wind ? li.wind : m.environment.wind;

@@ -46,7 +46,7 @@ TEST(MissionParameters, RegistersPerEngineParametersForEveryEngine) {
   const std::size_t n_engines = mission().vehicle().engines.p_BoGimbal_B_m.size();
   ASSERT_EQ(n_engines, 9u);
   for (const char* name : {"engine_thrust_scale", "engine_isp_scale", "engine_misalignment_pitch_rad",
-                           "engine_misalignment_yaw_rad"}) {
+                           "engine_misalignment_yaw_rad", "engine_gimbal_bias_pitch_rad", "engine_gimbal_bias_yaw_rad"}) {
     const tc::ParameterInfo* p = r.find(name);
     ASSERT_NE(p, nullptr) << name;
     EXPECT_TRUE(p->vector);
@@ -114,6 +114,18 @@ max = 1.2
 distribution = "uniform"
 min = 2.0
 max = 3.0
+[dispersions.engine_gimbal_bias_yaw_rad]
+distribution = "uniform"
+min = 0.001
+max = 0.002
+[dispersions.gimbal_lag_scale]
+distribution = "uniform"
+min = 1.2
+max = 1.3
+[dispersions.grid_fin_lag_scale]
+distribution = "uniform"
+min = 0.6
+max = 0.7
 [events.eo]
 kind = "engine_failure"
 probability = 1.0
@@ -143,6 +155,16 @@ duration_s = [0.5, 1.0]
   EXPECT_EQ(in.wind_forecast_error_N_mps.y(), draws[d.sampler().column_index("wind_forecast_error_east_mps")]);
   EXPECT_GE(in.wind_forecast_error_N_mps.y(), 2.0);
   EXPECT_EQ(in.wind_forecast_error_N_mps.z(), 0.0);
+  // Actuator dispersions: per-engine gimbal bias and per-run lag scales; the undispersed ones stay nominal.
+  EXPECT_EQ(in.engine_gimbal_bias_yaw_rad[7], draws[d.sampler().column_index("engine_gimbal_bias_yaw_rad[7]")]);
+  EXPECT_GE(in.engine_gimbal_bias_yaw_rad[7], 0.001);
+  EXPECT_NE(in.engine_gimbal_bias_yaw_rad[7], in.engine_gimbal_bias_yaw_rad[6]);  // independent per engine
+  EXPECT_EQ(in.engine_gimbal_bias_pitch_rad[7], 0.0);
+  EXPECT_EQ(in.gimbal_lag_scale, draws[d.sampler().column_index("gimbal_lag_scale")]);
+  EXPECT_GE(in.gimbal_lag_scale, 1.2);
+  EXPECT_EQ(in.grid_fin_lag_scale, draws[d.sampler().column_index("grid_fin_lag_scale")]);
+  EXPECT_LE(in.grid_fin_lag_scale, 0.7);
+  EXPECT_EQ(in.throttle_lag_scale, 1.0);
   ASSERT_EQ(in.failures.size(), 1u);
   EXPECT_EQ(in.failures[0].engine, static_cast<int>(draws[d.sampler().column_index("eo.engine")]));
   EXPECT_GE(in.failures[0].t_s, 3.0);

@@ -145,7 +145,8 @@ class MissionDispersions {
   int n_engines_ = 0;
   std::vector<std::string> result_names_;
   // Column of each parameter's first element.
-  std::size_t c_thrust_ = 0, c_isp_ = 0, c_mis_pitch_ = 0, c_mis_yaw_ = 0, c_dry_ = 0, c_prop_ = 0, c_cg_y_ = 0,
+  std::size_t c_thrust_ = 0, c_isp_ = 0, c_mis_pitch_ = 0, c_mis_yaw_ = 0, c_bias_pitch_ = 0, c_bias_yaw_ = 0,
+              c_throttle_lag_ = 0, c_gimbal_lag_ = 0, c_fin_lag_ = 0, c_dry_ = 0, c_prop_ = 0, c_cg_y_ = 0,
               c_cg_z_ = 0, c_inertia_ = 0, c_ca_ = 0, c_cn_ = 0, c_density_ = 0, c_cm_ = 0, c_fin_ = 0, c_forecast_n_ = 0, c_forecast_e_ = 0, c_wind_surface_ = 0, c_wind_jet_ = 0,
               c_wind_alt_ = 0, c_wind_dir_ = 0, c_wind_veer_ = 0, c_target_n_ = 0, c_target_e_ = 0;
   bool has_wind_ = false;

@@ -67,6 +67,13 @@ struct LaneInputs {
   std::array<double, kMaxEngines> engine_isp_scale{1, 1, 1, 1, 1, 1, 1, 1, 1};       ///< exhaust velocity scale
   std::array<double, kMaxEngines> engine_misalignment_pitch_rad{};                   ///< [rad] thrust misalignment
   std::array<double, kMaxEngines> engine_misalignment_yaw_rad{};                     ///< [rad]
+  /// [rad] gimbal actuator null offset (bias) per engine, added to the command before the gimbal
+  /// limit (EngineCluster), separate from the thrust misalignment
+  std::array<double, kMaxEngines> engine_gimbal_bias_pitch_rad{};
+  std::array<double, kMaxEngines> engine_gimbal_bias_yaw_rad{};                      ///< [rad]
+  double throttle_lag_scale = 1;   ///< throttle actuator time constant / nominal (every engine)
+  double gimbal_lag_scale = 1;     ///< gimbal actuator time constant / nominal (every engine)
+  double grid_fin_lag_scale = 1;   ///< grid-fin actuator time constant / nominal (every fin)
   double dry_mass_delta_kg = 0;       ///< [kg] added at the dry CG
   double propellant_load_scale = 1;   ///< LOX and RP-1 loads scaled
   double cg_offset_y_m = 0, cg_offset_z_m = 0;  ///< [m] lateral CG offset
