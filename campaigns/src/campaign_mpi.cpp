@@ -98,9 +98,6 @@ MpiCampaignSummary run_campaign_mpi(const fs::path& campaign_file, const Campaig
     if (options.shard.count != 1)
       throw InputError("--shard cannot be combined with mpirun: the MPI ranks are the shards (rank r flies shard r/R)");
     const Campaign campaign = load_mission_campaign(campaign_file, overrides);
-    if (campaign.until_ci && ranks > 1)
-      throw InputError("--until-ci needs the outcome of every run so far and cannot run on several MPI ranks: run the "
-                       "adaptive campaign in one process (with --threads)");
     if (ranks == 1) {
       mine = run_campaign(campaign, options);
     } else {
@@ -122,6 +119,16 @@ MpiCampaignSummary run_campaign_mpi(const fs::path& campaign_file, const Campaig
       } else {
         options.shard = shard;
         options.output = mpi_shard_path(final_output, rank, ranks);
+        // --until-ci: after every round the ranks add up their landed counts (and stop together
+        // when any of them must stop), so each applies the rule to the whole campaign's count.
+        options.round_reduce = [](std::uint64_t& landed, bool& stop) {
+          unsigned long long landed_here = landed, total = 0;
+          MPI_Allreduce(&landed_here, &total, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, MPI_COMM_WORLD);
+          int stop_mine = stop ? 1 : 0, stop_any = 0;
+          MPI_Allreduce(&stop_mine, &stop_any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+          landed = total;
+          stop = stop_any != 0;
+        };
         options.progress_prefix = tag;
         if (rank != 0) options.progress = ProgressStyle::quiet;
         mine = run_campaign(campaign, options);

@@ -552,9 +552,9 @@ RunnerSummary run_campaign(const Campaign& c, const RunnerOptions& o) {
   if (o.chunk_lanes < 1) throw InputError("--chunk-lanes = 0: must be >= 1");
   if (o.shard.count < 1 || o.shard.index >= o.shard.count)
     throw InputError("--shard " + std::to_string(o.shard.index) + "/" + std::to_string(o.shard.count) + ": expected 0 <= K < N");
-  if (c.until_ci && o.shard.count > 1)
-    throw InputError("--until-ci needs the outcome of every run so far and cannot be combined with --shard (or MPI): "
-                     "run the adaptive campaign in one process");
+  if (c.until_ci && o.shard.count > 1 && !o.round_reduce)
+    throw InputError("--until-ci needs the outcome of every run so far and cannot be combined with --shard: run the "
+                     "adaptive campaign in one process, or on MPI ranks (mpirun), which share the count after every round");
   const int threads = o.threads > 0 ? o.threads : std::max(1, omp_get_max_threads());
   const ResultsSchema schema = campaign_results_schema(c);
   const ResultsMetadata meta = campaign_results_metadata(c, o.shard, o.notes);
@@ -601,7 +601,9 @@ RunnerSummary run_campaign(const Campaign& c, const RunnerOptions& o) {
   double ci_width = kNaN;
   std::exception_ptr error;
   if (!writer.finished()) {
-    for (std::uint64_t begin = 0; begin < c.n_runs && !g_stop.load() && !error; begin += round_runs) {
+    // With round_reduce every round ends in the collective, so a stop between rounds is only acted
+    // on there (the round's workers see it and return at once).
+    for (std::uint64_t begin = 0; begin < c.n_runs && (o.round_reduce || !g_stop.load()) && !error; begin += round_runs) {
       const std::uint64_t end = std::min(c.n_runs, begin + round_runs);
       // Work of the round: runs of the shard in [begin, end) not in the file.
       const RunSet done_before = writer.completed();  // a copy: the workers read it while the main thread writes
@@ -701,16 +703,41 @@ RunnerSummary run_campaign(const Campaign& c, const RunnerOptions& o) {
         }
       }
       drain();
-      if (error || g_stop.load()) break;
+      bool stop = error || g_stop.load();
+      std::uint64_t landed = 0;
+      if (c.until_ci) {
+        for (std::uint64_t r = 0; r * round_runs < end; ++r) landed += tally.landed[static_cast<std::size_t>(r)];
+        if (o.round_reduce) {
+          // Every process reaches this point once per round, whatever happened to it (a collective).
+          o.round_reduce(landed, stop);
+          if (stop && !error) g_stop.store(true);  // another process stops: this one keeps its file resumable
+        }
+      }
+      if (stop) break;
       if (c.until_ci) {
         // Rule at this checkpoint: landed fraction over runs [0, end) (every run of them is done).
-        std::uint64_t landed = 0;
-        for (std::uint64_t r = 0; r * round_runs < end; ++r) landed += tally.landed[static_cast<std::size_t>(r)];
         ci_width = wilson_interval_95(landed, end).width();
         if (ci_width < *c.until_ci && end < c.n_runs) {
           stopped_by_ci = true;
           break;
         }
+      }
+    }
+  } else if (c.until_ci && o.round_reduce) {
+    // This process's file is finished (a resume after a crash that caught the others before they
+    // finished): it still takes part in every round, with its counts, until the rule stops them all
+    // at the round where it stopped.
+    for (std::uint64_t begin = 0; begin < c.n_runs; begin += round_runs) {
+      const std::uint64_t end = std::min(c.n_runs, begin + round_runs);
+      std::uint64_t landed = 0;
+      for (std::uint64_t r = 0; r * round_runs < end; ++r) landed += tally.landed[static_cast<std::size_t>(r)];
+      bool stop = false;
+      o.round_reduce(landed, stop);
+      if (stop) break;
+      ci_width = wilson_interval_95(landed, end).width();
+      if (ci_width < *c.until_ci && end < c.n_runs) {
+        stopped_by_ci = true;
+        break;
       }
     }
   } else if (c.until_ci && tally.total_done > 0) {

@@ -1880,8 +1880,24 @@ MergeSummary merge_results(const std::vector<fs::path>& inputs, const fs::path& 
     }
   }
   if (n_duplicates > 10) issues.add("... " + std::to_string(n_duplicates - 10) + " more runs are in two inputs");
+  // An adaptive campaign (--until-ci on MPI ranks) that the rule stopped holds the runs [0, E) with E
+  // at the end of a round of ci_check_runs runs: the shards are complete and end there together.
+  std::uint64_t n_out = n_runs;
+  {
+    const auto until = std::find_if(first.meta.settings.begin(), first.meta.settings.end(),
+                                    [](const auto& kv) { return kv.first == "until_ci"; });
+    const auto check = std::find_if(first.meta.settings.begin(), first.meta.settings.end(),
+                                    [](const auto& kv) { return kv.first == "ci_check_runs"; });
+    if (until != first.meta.settings.end() && until->second != "none" && check != first.meta.settings.end()) {
+      std::uint64_t end = 0;
+      for (std::uint64_t run = 0; run < n_runs; ++run)
+        if (source_of[run] != kNone) end = run + 1;
+      const std::uint64_t round = std::stoull(check->second);
+      if (round > 0 && (end % round == 0 || end == n_runs)) n_out = end;
+    }
+  }
   std::vector<std::uint64_t> missing;
-  for (std::uint64_t run = 0; run < n_runs; ++run)
+  for (std::uint64_t run = 0; run < n_out; ++run)
     if (source_of[run] == kNone) missing.push_back(run);
   if (!missing.empty()) {
     std::vector<std::string> absent_shards;
@@ -1916,7 +1932,7 @@ MergeSummary merge_results(const std::vector<fs::path>& inputs, const fs::path& 
   std::sort(trajectories.begin(), trajectories.end(),
             [](const TrajSource& a, const TrajSource& b) { return a.run < b.run; });
 
-  MergeSummary summary{n_runs, trajectories.size(), first.meta.shard_count};
+  MergeSummary summary{n_out, trajectories.size(), first.meta.shard_count};
   const ResultsSchema& schema = first.schema;
   write_atomically(output, [&](const fs::path& tmp) {
     OpenLayout dst = create_layout(tmp, schema, meta, history);
@@ -1925,8 +1941,8 @@ MergeSummary merge_results(const std::vector<fs::path>& inputs, const fs::path& 
     std::vector<std::vector<hsize_t>> rows(readers.size());
     std::vector<std::vector<std::size_t>> slots(readers.size());
     std::vector<std::uint64_t> run_block;
-    for (std::uint64_t first_run = 0; first_run < n_runs; first_run += kCopyBlockRows) {
-      const std::uint64_t n = std::min(kCopyBlockRows, n_runs - first_run);
+    for (std::uint64_t first_run = 0; first_run < n_out; first_run += kCopyBlockRows) {
+      const std::uint64_t n = std::min(kCopyBlockRows, n_out - first_run);
       for (auto& r : rows) r.clear();
       for (auto& s : slots) s.clear();
       run_block.resize(n);
@@ -1967,7 +1983,7 @@ MergeSummary merge_results(const std::vector<fs::path>& inputs, const fs::path& 
       write_rows(dst.traj_index.get(), H5T_NATIVE_UINT64, t, 1, kTrajIndexWidth, entry, dst.loc("/trajectories/index"));
       n_samples += ts.entry.n_samples;
     }
-    write_commit(dst.commit.get(), CommitRecord{2, n_runs, trajectories.size(), n_samples, true}, dst.loc("/commit"));
+    write_commit(dst.commit.get(), CommitRecord{2, n_out, trajectories.size(), n_samples, true}, dst.loc("/commit"));
     dst.close();
     fsync_path(tmp, false);
   });

@@ -35,11 +35,21 @@ TEST_F(CampaignCli, TwoMpiRanksEqualTheSingleRun) {
   EXPECT_EQ(contents(path("one.h5")), contents(path("mpi.h5")));
   const tc::ResultsReader merged = tc::ResultsReader::open(path("mpi.h5"));
   EXPECT_EQ(merged.metadata().shard_count, 1u);
+  // Adaptive stopping on the ranks: they add up their counts after every round of 4 runs and stop
+  // together; the merged file equals the single process's adaptive run, record for record.
+  const std::string adaptive = " --until-ci 0.9 --ci-check-runs 4";
+  ASSERT_EQ(run("campaign " + kCampaign + " -o " + path("one_ci.h5") + adaptive + kQuiet).exit_code, 0);
+  const Result ci = run("campaign " + kCampaign + " -o " + path("mpi_ci.h5") + adaptive + " --chunk-lanes 2" + kQuiet, mpirun);
+  ASSERT_EQ(ci.exit_code, 0) << ci.out << ci.err;
+  const tc::ResultsReader one_ci = tc::ResultsReader::open(path("one_ci.h5"));
+  ASSERT_LT(one_ci.n_rows(), 12u);  // the rule stopped it before the 12 runs
+  EXPECT_EQ(one_ci.n_rows() % 4, 0u);
+  EXPECT_EQ(contents(path("one_ci.h5")), contents(path("mpi_ci.h5")));
   // Bad input under MPI: exit 2 on every rank, the message printed once.
-  const Result bad = run("campaign " + kCampaign + " -o " + path("x.h5") + " --until-ci 0.1" + kQuiet, mpirun);
+  const Result bad = run("campaign " + kCampaign + " -o " + path("x.h5") + " --shard 0/2" + kQuiet, mpirun);
   EXPECT_EQ(bad.exit_code, 2);
-  EXPECT_THAT(bad.err, HasSubstr("cannot run on several MPI ranks"));
-  EXPECT_EQ(bad.err.find("cannot run on several"), bad.err.rfind("cannot run on several"));
+  EXPECT_THAT(bad.err, HasSubstr("cannot be combined with mpirun"));
+  EXPECT_EQ(bad.err.find("cannot be combined"), bad.err.rfind("cannot be combined"));
 #endif
 }
 

@@ -35,6 +35,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -180,6 +181,12 @@ struct RunnerOptions {
   /// Test hook: after the chunk number `first` (1-based, of this call) is committed, the main
   /// thread raises signal `second` (SIGINT: a clean stop through the handler; SIGKILL: a crash).
   std::optional<std::pair<std::uint64_t, int>> raise_after_chunks;
+  /// Adaptive stopping across processes (until_ci with shard.count > 1, e.g. MPI ranks): called once
+  /// per round of ci_check_runs runs by every process, in the same order (a collective), with this
+  /// process's landed count over its runs in [0, end of the round) and whether it must stop (a stop
+  /// request or an error); it replaces them with the sums over all processes and whether any must
+  /// stop. Every process then applies the rule to the same totals and stops at the same round.
+  std::function<void(std::uint64_t& landed, bool& stop)> round_reduce;
 };
 
 /// What a call of run_campaign did.
@@ -199,7 +206,7 @@ struct RunnerSummary {
 };
 
 /// Runs (or resumes) the campaign into options.output. Throws InputError for bad options
-/// (chunk_lanes 0, shard with until_ci, a file to resume of another campaign) and WorkError if
+/// (chunk_lanes 0, shard with until_ci but no round_reduce, a file to resume of another campaign) and WorkError if
 /// writing fails; a stop request returns normally with `interrupted` set.
 RunnerSummary run_campaign(const Campaign& campaign, const RunnerOptions& options);
 
