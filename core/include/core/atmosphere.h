@@ -16,6 +16,8 @@
 #include <cstddef>
 #include <vector>
 
+#include "core/simd_math.h"
+
 namespace touchdown::core {
 
 /// Atmospheric state at one geometric altitude.
@@ -170,8 +172,10 @@ inline void Us76TableView::eval(double altitude_m, double& temperature_kelvin_ou
   const double* lr = log_density;
   temperature_kelvin_out = t[i] + f * (t[i + 1] - t[i]);
   speed_of_sound_mps_out = a[i] + f * (a[i + 1] - a[i]);
-  pressure_pa = std::exp(lp[i] + f * (lp[i + 1] - lp[i]));
-  density_kgpm3 = std::exp(lr[i] + f * (lr[i + 1] - lr[i]));
+  // simd_math::exp (within 2 ulp of libm) is inline arithmetic, so the derivative's lane loop that
+  // evaluates the table vectorises; glibc's exp is a scalar call.
+  pressure_pa = simd_math::exp(lp[i] + f * (lp[i + 1] - lp[i]));
+  density_kgpm3 = simd_math::exp(lr[i] + f * (lr[i + 1] - lr[i]));
 }
 
 /// Process-wide table, built on first use (thread-safe static).
