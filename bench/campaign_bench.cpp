@@ -12,7 +12,7 @@
 //   5. peak resident memory of a campaign process for two run counts (summary output only) on the
 //      short test mission, to show that it does not grow with the run count;
 //   6. the cost of one sensor-noise normal (RunNormalSource: Philox4x64-10 block + inverse CDF),
-//      which the IMU and GNSS models draw about 12 times per lane per 100 Hz step.
+//      which the IMU and GNSS models draw about 12 times per lane per mission step.
 // Options: --runs N (default 32), --alone K (runs for item 3, default 8), --rss-runs A,B (default
 // 400,1600), --campaign FILE.
 #include <sys/resource.h>
@@ -180,9 +180,13 @@ int main(int argc, char** argv) {
               "this process: %.0f MiB\n",
               rss_small, static_cast<unsigned long long>(rss_a), rss_large, static_cast<unsigned long long>(rss_b),
               static_cast<double>(self.ru_maxrss) / 1024.0);
-  std::printf("6. sensor noise: %.1f ns per standard normal (Philox4x64-10 + AS 241); at 12 per lane per 10 ms "
-              "step a 600 s flight draws 720,000: %.1f ms per run (checksum %.3f)\n",
-              ns_normal, 720000.0 * ns_normal * 1e-6, sink);
+  // Draws of a flight: 12 per lane per step of the mission (ignoring its coast window, whose coarse
+  // steps still sample the IMU at the fine rate).
+  const double step_s = c.mission.run.step_s;
+  const double draws = 12.0 * 540.0 / step_s;
+  std::printf("6. sensor noise: %.1f ns per standard normal (Philox4x64-10 + AS 241); at 12 per lane per %.0f ms "
+              "step a 540 s flight draws %.0f: %.1f ms per run (checksum %.3f)\n",
+              ns_normal, step_s * 1e3, draws, draws * ns_normal * 1e-6, sink);
   (void)one;
   return 0;
 }
