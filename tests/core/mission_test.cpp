@@ -32,6 +32,17 @@ const MissionRecord& nominal_asds() {
   return record;
 }
 
+// Issue 4's targets for a nominal flight: landed, miss <= 2 m, vertical <= 1.5 m/s, horizontal
+// <= 0.5 m/s, tilt <= 2 deg, rate <= 2 deg/s.
+void expect_issue4_landing(const MissionRecord& r) {
+  EXPECT_EQ(r.outcome, Outcome::landed) << r.reason;
+  EXPECT_LE(r.touchdown.miss_m, 2.0);
+  EXPECT_LE(r.touchdown.v_vertical_mps, 1.5);
+  EXPECT_LE(r.touchdown.v_horizontal_mps, 0.5);
+  EXPECT_LE(r.touchdown.tilt_deg, 2.0);
+  EXPECT_LE(r.touchdown.rate_dps, 2.0);
+}
+
 TEST(MissionConfig, ReferenceMissionsParse) {
   const MissionConfig asds = load_mission(source("data/missions/asds.toml"));
   EXPECT_EQ(asds.name, "asds");
@@ -145,18 +156,11 @@ TEST(Mission, NominalTimelineAndLoads) {
   EXPECT_GT(r.propellant_left_kg, 0.0);
   EXPECT_LT(r.nav_error_at_touchdown_m, 5.0);  // GNSS-aided filter: metres, not tens of metres
   // Landed: on the deck within metres (range cutoff at MECO, entry burn aimed at the predicted
-  // landing point, grid fins, landing burn), soft and upright (about 0.1 m, 0.9 m/s vertical,
-  // 0.2 m/s horizontal, 0.6 deg, 1 deg/s). The last seconds are sensitive to the landing law's
-  // settings (docs/gnc/mission_phases.md).
-  // Issue 4's targets for the nominal flight: miss <= 2 m, vertical <= 1.5 m/s, horizontal
-  // <= 0.5 m/s, tilt <= 2 deg, rate <= 2 deg/s.
-  EXPECT_EQ(r.outcome, Outcome::landed) << r.reason;
-  EXPECT_LE(r.touchdown.miss_m, 2.0);
+  // landing point, grid fins, landing burn), soft and upright (about 0.5 m, 1.0 m/s vertical,
+  // 0.1 m/s horizontal, 0.3 deg, 1.8 deg/s), within issue 4's targets. The last seconds are
+  // sensitive to the landing law's settings (docs/gnc/mission_phases.md).
+  expect_issue4_landing(r);
   EXPECT_EQ(r.touchdown.tips_on_deck, 4);
-  EXPECT_LE(r.touchdown.v_vertical_mps, 1.5);
-  EXPECT_LE(r.touchdown.v_horizontal_mps, 0.5);
-  EXPECT_LE(r.touchdown.tilt_deg, 2.0);
-  EXPECT_LE(r.touchdown.rate_dps, 2.0);
   // The entry burn ends with the predicted landing point near the target (logged with the event).
   bool entry_logged = false;
   for (const std::string& line : r.event_notes) {
@@ -260,12 +264,7 @@ TEST(Mission, ReturnToLaunchSiteBoostsBackAndLandsOnTheLandingZone) {
   EXPECT_GT(bb1, bb0 + 10.0);  // a real burn, not an immediate cutoff
   EXPECT_LT(bb1 - bb0, m.boostback.max_duration_s);  // cut by the solve, not by the time limit
   ASSERT_TRUE(r.touched_down) << to_string(r.outcome) << ": " << r.reason;
-  EXPECT_EQ(r.outcome, Outcome::landed) << r.reason;
-  EXPECT_LE(r.touchdown.miss_m, 2.0);
-  EXPECT_LE(r.touchdown.v_vertical_mps, 1.5);
-  EXPECT_LE(r.touchdown.v_horizontal_mps, 0.5);
-  EXPECT_LE(r.touchdown.tilt_deg, 2.0);
-  EXPECT_LE(r.touchdown.rate_dps, 2.0);
+  expect_issue4_landing(r);
   EXPECT_GT(r.propellant_left_kg, 0.0);
   EXPECT_LT(r.nav_error_at_touchdown_m, 5.0);
 }
