@@ -180,7 +180,7 @@ int main(int argc, char** argv) {
               "this process: %.0f MiB\n",
               rss_small, static_cast<unsigned long long>(rss_a), rss_large, static_cast<unsigned long long>(rss_b),
               static_cast<double>(self.ru_maxrss) / 1024.0);
-  // Draws of a flight: 12 per lane per step of the mission (ignoring its coast window, whose coarse
+  // Draws of a flight: 12 per lane per step of the mission (ignoring its step windows, whose coarse
   // steps still sample the IMU at the fine rate).
   const double step_s = c.mission.run.step_s;
   const double draws = 12.0 * 540.0 / step_s;

@@ -1725,11 +1725,18 @@ void MissionBatch::run() {
   const double out_rate = s.options.output_rate_hz > 0 ? s.options.output_rate_hz : s.m.run.output_rate_hz;
   const long out_every = std::max(1L, std::lround(1.0 / (out_rate * h)));
   const long max_steps = static_cast<long>(std::ceil(s.m.limits.max_time_s / h)) + 1;
-  // Coast window (MissionRunConfig): steps of `coarse` fine steps between coast_from_s and
-  // coast_until_s, begun on the coarse grid; the same for every run.
-  const long coarse = s.m.run.coast_step_s > 0 ? std::max(1L, std::lround(s.m.run.coast_step_s / h)) : 1;
-  const long coast_from = coarse > 1 ? static_cast<long>(std::ceil(s.m.run.coast_from_s / h - 1e-9)) : 0;
-  const long coast_until = coarse > 1 ? static_cast<long>(std::floor(s.m.run.coast_until_s / h + 1e-9)) : 0;
+  // Step windows (MissionRunConfig): steps of `coarse` fine steps between a window's first and last
+  // fine step, begun on its coarse grid; the same for every run.
+  struct FineWindow {
+    long from, until, coarse;
+  };
+  std::vector<FineWindow> windows;
+  for (const StepWindow& w : s.m.run.step_windows) {
+    const long coarse = std::max(1L, std::lround(w.step_s / h));
+    if (coarse > 1)
+      windows.push_back({static_cast<long>(std::ceil(w.from_s / h - 1e-9)), static_cast<long>(std::floor(w.until_s / h + 1e-9)), coarse});
+  }
+  std::size_t next_window = 0;
   auto f = [&](double t, const StateView& xs, const StateView& dxs) { s.dyn->derivative(t, xs, dxs); };
   // First evaluation: air data for the first loads and sensor sample.
   {
@@ -1738,10 +1745,15 @@ void MissionBatch::run() {
   }
   long k = 0;  // fine steps done
   while (k < max_steps) {
-    const long r = (coarse > 1 && k >= coast_from && k % coarse == 0 && k + coarse <= coast_until) ? coarse : 1;
+    while (next_window < windows.size() && k >= windows[next_window].until) ++next_window;
+    long r = 1;
+    if (next_window < windows.size()) {
+      const FineWindow& w = windows[next_window];
+      if (k >= w.from && k % w.coarse == 0 && k + w.coarse <= w.until) r = w.coarse;
+    }
     const double t = static_cast<double>(k) * h;
     const double hk = static_cast<double>(r) * h;
-    // GNC and rows on the fine grid; a coarse step lands on it (coast_step_s is a multiple or a
+    // GNC and rows on the fine grid; a coarse step lands on it (a window's step is a multiple or a
     // divisor of the GNC period: validated), and the GNC period is then the longer of the two.
     if (k % gnc_every == 0) s.gnc(t, static_cast<double>(std::max(gnc_every, r)) * h);
     if (k % out_every == 0)

@@ -257,10 +257,31 @@ void parse_run(TomlReader& reader, const toml::table& t, MissionRunConfig& r) {
   read_fields(reader, t, "run",
               {{"step_s", &r.step_s, 1.0, [](double v) { return v > 0 && v <= 0.05; }, "in (0, 0.05] s", "seconds"},
                {"output_rate_hz", &r.output_rate_hz, 1.0, positive, "> 0 Hz", "Hz"},
-               {"t_start_since_j2000_s", &r.t_start_since_j2000_s, 1.0, any, "seconds", "seconds since J2000"},
-               {"coast_step_s", &r.coast_step_s, 1.0, [](double v) { return v >= 0 && v <= 0.1; }, "in [0, 0.1] s (0: no coast window)", "seconds"},
-               {"coast_from_s", &r.coast_from_s, 1.0, non_negative, ">= 0 s", "seconds"},
-               {"coast_until_s", &r.coast_until_s, 1.0, non_negative, ">= 0 s", "seconds"}});
+               {"t_start_since_j2000_s", &r.t_start_since_j2000_s, 1.0, any, "seconds", "seconds since J2000"}},
+              {"step_windows"});
+  const toml::node* node = t.get("step_windows");
+  if (!node) return;
+  const toml::array* arr = node->as_array();
+  if (!arr) {
+    reader.add(node, "run.step_windows", "expected an array of tables [[run.step_windows]] with from_s, until_s and step_s");
+    return;
+  }
+  for (std::size_t k = 0; k < arr->size(); ++k) {
+    const std::string prefix = "run.step_windows[" + std::to_string(k) + "]";
+    const toml::table* w = (*arr)[k].as_table();
+    if (!w) {
+      reader.add(&(*arr)[k], prefix, "expected a table with from_s, until_s and step_s");
+      continue;
+    }
+    StepWindow win{kNaN(), kNaN(), kNaN()};
+    read_fields(reader, *w, prefix,
+                {{"from_s", &win.from_s, 1.0, non_negative, ">= 0 s", "mission time in seconds"},
+                 {"until_s", &win.until_s, 1.0, non_negative, ">= 0 s", "mission time in seconds"},
+                 {"step_s", &win.step_s, 1.0, [](double v) { return v > 0 && v <= 0.1; }, "in (0, 0.1] s", "seconds"}});
+    for (const char* key : {"from_s", "until_s", "step_s"})
+      if (!w->contains(key)) reader.add(w, prefix + "." + key, "missing required key");
+    if (std::isfinite(win.from_s) && std::isfinite(win.until_s) && std::isfinite(win.step_s)) r.step_windows.push_back(win);
+  }
 }
 
 void parse_failures(TomlReader& reader, const toml::table& root, std::vector<EngineFailure>& out, int n_engines) {
@@ -367,17 +388,26 @@ MissionConfig parse_mission(const std::string& text, const std::string& file, co
   if (std::fabs(rate / m.control.gnc_rate_hz - std::round(rate / m.control.gnc_rate_hz)) > 1e-6)
     reader.add(root.get("control"), "control.gnc_rate_hz",
                "must divide the step rate 1/run.step_s = " + std::to_string(rate) + " Hz");
-  if (m.run.coast_step_s > 0) {
-    const double ratio = m.run.coast_step_s / m.run.step_s;
+  {
+    const toml::node* windows = root.get("run") && root.get("run")->as_table() ? root.get("run")->as_table()->get("step_windows")
+                                                                                : nullptr;
     const double gnc_steps = rate / m.control.gnc_rate_hz;
-    if (std::fabs(ratio - std::round(ratio)) > 1e-6 || std::round(ratio) < 1)
-      reader.add(root.get("run"), "run.coast_step_s", "must be a whole multiple of run.step_s = " + std::to_string(m.run.step_s) + " s");
-    else if (std::fmod(std::round(ratio), std::round(gnc_steps)) != 0 && std::fmod(std::round(gnc_steps), std::round(ratio)) != 0)
-      reader.add(root.get("run"), "run.coast_step_s",
-                 "must be a multiple or a divisor of the GNC period 1/control.gnc_rate_hz = " +
-                     std::to_string(1.0 / m.control.gnc_rate_hz) + " s");
-    if (!(m.run.coast_until_s > m.run.coast_from_s))
-      reader.add(root.get("run"), "run.coast_until_s", "must be > run.coast_from_s (the coast window's start)");
+    for (std::size_t k = 0; k < m.run.step_windows.size(); ++k) {
+      const StepWindow& w = m.run.step_windows[k];
+      const std::string where = "run.step_windows[" + std::to_string(k) + "]";
+      const double ratio = w.step_s / m.run.step_s;
+      if (std::fabs(ratio - std::round(ratio)) > 1e-6 || std::round(ratio) < 1)
+        reader.add(windows, where + ".step_s", "must be a whole multiple of run.step_s = " + std::to_string(m.run.step_s) + " s");
+      else if (std::fmod(std::round(ratio), std::round(gnc_steps)) != 0 && std::fmod(std::round(gnc_steps), std::round(ratio)) != 0)
+        reader.add(windows, where + ".step_s",
+                   "must be a multiple or a divisor of the GNC period 1/control.gnc_rate_hz = " +
+                       std::to_string(1.0 / m.control.gnc_rate_hz) + " s");
+      if (!(w.until_s > w.from_s)) reader.add(windows, where + ".until_s", "must be > from_s (the window's start)");
+      if (k > 0 && !(w.from_s >= m.run.step_windows[k - 1].until_s))
+        reader.add(windows, where + ".from_s",
+                   "must be >= the previous window's until_s = " + std::to_string(m.run.step_windows[k - 1].until_s) +
+                       " s (windows in increasing time, not overlapping)");
+    }
   }
   if (m.environment.earth.shape != EarthShape::wgs84_ellipsoid)
     reader.add(root.get("environment"), "environment.earth", "a mission flies over the WGS-84 ellipsoid");

@@ -64,7 +64,9 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
                            "[ascent]\nqbar_limit_pa = -5.0\nmeco_propellant_kg = 1e4\nbogus_key = 1\ncross_track_max_deg = 12.0\n"
                            "[entry_burn]\nengines = [1, 12]\n[descent]\nzem_gain = -1.0\nwind_forecast = \"yes\"\n"
                            "[landing_burn]\nsensed_disturbance = 1\ngravity_turn_height_m = -10.0\nschedule_bounds_divert_only = 0\n"
-                           "[run]\ncoast_step_s = 0.03\ncoast_from_s = 200.0\n[[failures]]\nengine = 3\n";
+                           "[run]\n[[run.step_windows]]\nfrom_s = 200.0\nuntil_s = 100.0\nstep_s = 0.03\n"
+                           "[[run.step_windows]]\nfrom_s = 50.0\nuntil_s = 300.0\nstep_s = 0.04\n"
+                           "[[run.step_windows]]\nfrom_s = 400.0\n[[failures]]\nengine = 3\n";
   try {
     (void)parse_mission(text, "bad.toml", source("data/missions"));
     FAIL() << "expected InputError";
@@ -84,27 +86,34 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
     EXPECT_NE(what.find("landing_burn.sensed_disturbance"), std::string::npos) << what;
     EXPECT_NE(what.find("landing_burn.gravity_turn_height_m"), std::string::npos) << what;
     EXPECT_NE(what.find("landing_burn.schedule_bounds_divert_only"), std::string::npos) << what;
-    // The coast window: its step must fit the GNC period (0.03 s against 0.02 s) and it must end.
-    EXPECT_NE(what.find("run.coast_step_s"), std::string::npos) << what;
+    // Step windows: a step must fit the GNC period (0.03 s against 0.02 s), a window must end after
+    // it starts, windows must not overlap, and every window names all three keys.
+    EXPECT_NE(what.find("run.step_windows[0].step_s"), std::string::npos) << what;
     EXPECT_NE(what.find("multiple or a divisor of the GNC period"), std::string::npos) << what;
-    EXPECT_NE(what.find("run.coast_until_s"), std::string::npos) << what;
+    EXPECT_NE(what.find("run.step_windows[0].until_s"), std::string::npos) << what;
+    EXPECT_NE(what.find("run.step_windows[1].from_s"), std::string::npos) << what;
+    EXPECT_NE(what.find("not overlapping"), std::string::npos) << what;
+    EXPECT_NE(what.find("run.step_windows[2].until_s: missing required key"), std::string::npos) << what;
   }
 }
 
-TEST(Mission, CoastWindowStepsCoarselyAndChangesTheLandingLittle) {
-  // The drone-ship mission steps at 0.1 s from 200 s to 380 s (run.coast_*): 1800 fine steps of
-  // 0.02 s become 360, i.e. 4 x 1440 fewer derivative evaluations, and the flight lands as before.
+TEST(Mission, StepWindowsStepCoarselyAndChangeTheLandingLittle) {
+  // The drone-ship mission steps at 0.04 s from 20 s to 150 s (ascent), at 0.1 s from 200 s to
+  // 380 s (coast) and at 0.04 s from 460 s to 500 s (aerodynamic descent) (run.step_windows):
+  // 4 derivative evaluations saved per fine step skipped, and the flight lands as before.
   const MissionConfig windowed = load_mission(source("data/missions/asds.toml"));
-  ASSERT_GT(windowed.run.coast_step_s, 0.0);
+  ASSERT_EQ(windowed.run.step_windows.size(), 3u);
   MissionConfig fine = windowed;
-  fine.run.coast_step_s = 0.0;
+  fine.run.step_windows.clear();
   MissionBatch a(windowed, {LaneInputs{}}), b(fine, {LaneInputs{}});
   a.run();
   b.run();
-  const double ratio = windowed.run.coast_step_s / windowed.run.step_s;
-  const double fine_steps = (windowed.run.coast_until_s - windowed.run.coast_from_s) / windowed.run.step_s;
-  const long saved = 4 * std::lround(fine_steps - fine_steps / ratio);
-  // Both flights end within a step of each other: compare the evaluations over the same span.
+  long saved = 0;
+  for (const StepWindow& w : windowed.run.step_windows) {
+    const double fine_steps = (w.until_s - w.from_s) / windowed.run.step_s;
+    saved += 4 * std::lround(fine_steps - fine_steps * windowed.run.step_s / w.step_s);
+  }
+  // Both flights end within a few steps of each other: compare the evaluations over the same span.
   const long tail = std::lround(std::fabs(a.record(0).t_end_s - b.record(0).t_end_s) / windowed.run.step_s) * 4 + 4;
   EXPECT_NEAR(static_cast<double>(b.derivative_evaluations() - a.derivative_evaluations()), static_cast<double>(saved),
               static_cast<double>(tail));
@@ -113,9 +122,15 @@ TEST(Mission, CoastWindowStepsCoarselyAndChangesTheLandingLittle) {
   EXPECT_LT(std::hypot(a.record(0).touchdown_north_m - b.record(0).touchdown_north_m,
                        a.record(0).touchdown_east_m - b.record(0).touchdown_east_m),
             1.0);
-  const double t_entry_a = a.record(0).event_t_s[static_cast<std::size_t>(MissionEvent::entry_burn_start)];
-  const double t_entry_b = b.record(0).event_t_s[static_cast<std::size_t>(MissionEvent::entry_burn_start)];
-  EXPECT_NEAR(t_entry_a, t_entry_b, 0.1);  // the GNC runs at 10 Hz in the window
+  // Event times: the GNC runs at 25 and 10 Hz in the windows; the landing burn lights where the
+  // predictor finds its point on the slightly different descent (0.22 s later today).
+  const std::pair<MissionEvent, double> events[] = {
+      {MissionEvent::meco, 0.2}, {MissionEvent::entry_burn_start, 0.2}, {MissionEvent::landing_burn_start, 0.5}};
+  for (const auto& [e, tol] : events) {
+    const double t_a = a.record(0).event_t_s[static_cast<std::size_t>(e)];
+    const double t_b = b.record(0).event_t_s[static_cast<std::size_t>(e)];
+    EXPECT_NEAR(t_a, t_b, tol) << to_string(e);
+  }
 }
 
 TEST(Mission, NominalDroneShipFlightRunsEveryPhaseInOrderToTouchdown) {

@@ -174,19 +174,27 @@ struct ControlConfig {
 };
 
 
+/// A span of mission time flown at a coarser step (MissionRunConfig::step_windows).
+struct StepWindow {
+  double from_s = 0.0;   ///< [s] mission time where the window starts (rounded up to the fine grid)
+  double until_s = 0.0;  ///< [s] mission time where it ends (rounded down to the fine grid)
+  double step_s = 0.0;   ///< [s] step inside the window
+};
+
 /// Run settings.
 struct MissionRunConfig {
   double step_s = 0.01;          ///< [s] fixed RK4 step
   double output_rate_hz = 10.0;  ///< [Hz] trajectory rows
   double t_start_since_j2000_s = 0.0;
-  /// Coast window: from coast_from_s to coast_until_s of mission time every lane steps (and runs its
-  /// GNC) at coast_step_s instead of step_s: the window is the same for every run, so a run's
-  /// steps never depend on the other runs of its batch. Meant for the unpowered coast between the
-  /// flip and the entry burn; a lane that burns inside it still flies, at the coarser rate.
-  /// coast_step_s = 0: no window. A multiple of step_s, at most 0.1 s (the navigation filter's
-  /// largest step).
-  double coast_step_s = 0.0;
-  double coast_from_s = 0.0, coast_until_s = 0.0;  ///< [s] mission time
+  /// Step windows ([[run.step_windows]]): from from_s to until_s of mission time every lane steps
+  /// (and runs its GNC) at step_s instead of the fine step: the windows are the same for every run,
+  /// so a run's steps never depend on the other runs of its batch. Meant for the parts of a flight
+  /// whose dynamics are slow (the ascent after the pitch-over, the coast between the flip and the
+  /// entry burn, the aerodynamic descent); a lane whose phase changes inside a window still flies,
+  /// at the coarser rate. Each step_s is a whole multiple of the fine step and a multiple or a
+  /// divisor of the GNC period, at most 0.1 s (the navigation filter's largest step); windows are
+  /// in increasing time and do not overlap. Empty: the fine step throughout.
+  std::vector<StepWindow> step_windows;
 };
 
 /// An engine failing at a given time.
