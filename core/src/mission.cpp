@@ -1608,7 +1608,12 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
     auto fits = [&](int deg) {
       const double th = deg * std::numbers::pi / 180.0;
       const Vec3 v_air_B(-std::cos(th), 0.0, std::sin(th));  // 180 deg - th total angle of attack
-      return body_aero_moment_B_nm(*veh.aero_table, mach_air, airspeed * v_air_B, qbar_air, cg).norm() <= budget;
+      // The body's moment and the fins' own at zero deflection: the allocation cancels that first
+      // (at 15 deg and 10 kPa it is as large as the body's), so a cone of the body's alone allowed
+      // 20-24 deg where the body could not pass 15 deg with fins and gimbal saturated.
+      Vec3 m_B = body_aero_moment_B_nm(*veh.aero_table, mach_air, airspeed * v_air_B, qbar_air, cg);
+      if (fins_out) m_B += fins->undeflected_moment_B_nm(i, cg, airspeed * v_air_B, rho, mach_air);
+      return m_B.norm() <= budget;
     };
     int lo = 0, hi = 31;  // fits(lo) is taken as true, fits(hi) as false
     while (hi - lo > 1) {
