@@ -188,6 +188,7 @@ struct MissionBatch::Impl {
   std::vector<WindProfile> forecast_profiles;  ///< per lane: the flown profile plus the forecast error
   /// Non-gravitational, non-thrust acceleration sensed in the landing burn (G axes, filtered).
   std::vector<Vec3> a_ext_sensed_G;
+  std::vector<int> cone_prev_deg;  ///< holdable cone of the lane's last GNC step [deg] (-1: none)
   std::vector<Vec3> boostback_dir_E;      ///< horizontal thrust direction of the boostback (last solve)
   std::vector<double> boostback_cut_t;    ///< [s] planned boostback cutoff (last solve)
   std::vector<std::size_t> next_failure;
@@ -372,6 +373,7 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   meco_planned_t.assign(unp, std::numeric_limits<double>::infinity());
   boostback_dir_E.assign(unp, Vec3::Zero());
   a_ext_sensed_G.assign(unp, Vec3(kNaN, kNaN, kNaN));
+  cone_prev_deg.assign(unp, -1);
   forecast_wind.assign(unp, nullptr);
   forecast_profiles.assign(unp, WindProfile::calm());
   boostback_cut_t.assign(unp, std::numeric_limits<double>::infinity());
@@ -1600,7 +1602,9 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
   // Engine first in the air, the body's static stability resists any angle to the airflow: keep the
   // commanded thrust axis inside the cone around the (forecast-relative) airflow whose aerodynamic
   // moment the effectors can hold (70 % of their authority), so that the attitude loop can follow it.
-  if ((ph == MissionPhase::aero_descent || ph == MissionPhase::landing_burn) && qbar > 500.0) {
+  const bool cone_on = (ph == MissionPhase::aero_descent || ph == MissionPhase::landing_burn) && qbar > 500.0;
+  if (!cone_on) cone_prev_deg[ui] = -1;
+  if (cone_on) {
     const Vec3 retro = -air_hat;
     const double budget = 0.7 * (fin_yz + (use_engines_for_control[ui] ? eng_yz : 0.0));
     // Largest whole degree in [0, 30] whose moment fits the budget, by bisection (the moment grows
@@ -1615,11 +1619,26 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       if (fins_out) m_B += fins->undeflected_moment_B_nm(i, cg, airspeed * v_air_B, rho, mach_air);
       return m_B.norm() <= budget;
     };
+    // Warm start from the lane's previous step (the cone moves by a degree or so per step): one or
+    // two evaluations narrow the bracket, two instead of five in the common case (the fins' term
+    // costs four table lookups per evaluation). Where the moment grows with the angle this is the
+    // degree a bisection over [0, 31] finds; where it does not, both find a crossing.
     int lo = 0, hi = 31;  // fits(lo) is taken as true, fits(hi) as false
+    const int prev = cone_prev_deg[ui];
+    if (prev >= 1 && prev <= 30) {
+      if (fits(prev)) {
+        lo = prev;
+        if (prev == 30 || !fits(prev + 1)) hi = prev + 1;
+        else lo = prev + 1;
+      } else {
+        hi = prev;
+      }
+    }
     while (hi - lo > 1) {
       const int mid = (lo + hi) / 2;
       (fits(mid) ? lo : hi) = mid;
     }
+    cone_prev_deg[ui] = lo;
     const double allowed = lo * std::numbers::pi / 180.0;
     cone_rad[ui] = allowed;
     const double angle = std::acos(clamp(d_E.normalized().dot(retro), -1.0, 1.0));
