@@ -291,43 +291,22 @@ void GridFins::add_loads(const std::array<const double*, 3>& v_air_B_mps, const 
 GridFins::FinFlow GridFins::fin_flow(int fin, int lane, const CgArrays& cg, const std::array<const double*, 3>& v_air_B_mps,
                                      const double* density_kgpm3, const double* mach,
                                      const std::array<const double*, 3>& w_B_radps) const {
-  const Eigen::Vector3d w = w_B_radps[0] ? Eigen::Vector3d(w_B_radps[0][lane], w_B_radps[1][lane], w_B_radps[2][lane])
-                                         : Eigen::Vector3d::Zero();
-  return fin_flow_at(fin, lane_.col(kDeployed)[lane] * lane_.col(kCoefficientScale)[lane],
-                     Eigen::Vector3d(cg[0][lane], cg[1][lane], cg[2][lane]),
-                     Eigen::Vector3d(v_air_B_mps[0][lane], v_air_B_mps[1][lane], v_air_B_mps[2][lane]), w,
-                     density_kgpm3[lane], mach[lane]);
-}
-
-GridFins::FinFlow GridFins::fin_flow_at(int fin, double load_scale, const Eigen::Vector3d& cg_B_m,
-                                        const Eigen::Vector3d& v_air_B_mps, const Eigen::Vector3d& w_B_radps,
-                                        double density_kgpm3, double mach) const {
   const double phi = config_.azimuth_rad(fin);
   const double cphi = std::cos(phi), sphi = std::sin(phi);
   const Eigen::Vector3d p(config_.x_cp_m, config_.r_cp_m * cphi, config_.r_cp_m * sphi);
   FinFlow f;
-  f.r = p - cg_B_m;
+  f.r = p - Eigen::Vector3d(cg[0][lane], cg[1][lane], cg[2][lane]);
   f.e_t = Eigen::Vector3d(0.0, -sphi, cphi);
-  const Eigen::Vector3d& w = w_B_radps;
-  const Eigen::Vector3d v = v_air_B_mps + w.cross(f.r);
+  const Eigen::Vector3d w = w_B_radps[0] ? Eigen::Vector3d(w_B_radps[0][lane], w_B_radps[1][lane], w_B_radps[2][lane])
+                                         : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d v = Eigen::Vector3d(v_air_B_mps[0][lane], v_air_B_mps[1][lane], v_air_B_mps[2][lane]) + w.cross(f.r);
   const Eigen::Vector3d roll = Eigen::Vector3d(w.x(), 0.0, 0.0).cross(f.r);
   f.v_x = v.x();
   f.v_t = upwash_tangential_ * (v - roll).dot(f.e_t) + roll.dot(f.e_t);
-  f.k = load_scale * 0.5 * config_.area_m2 * density_kgpm3 * (f.v_x * f.v_x + f.v_t * f.v_t);
-  f.mach = mach;
+  f.k = lane_.col(kDeployed)[lane] * lane_.col(kCoefficientScale)[lane] * 0.5 * config_.area_m2 * density_kgpm3[lane] *
+        (f.v_x * f.v_x + f.v_t * f.v_t);
+  f.mach = mach[lane];
   return f;
-}
-
-Eigen::Vector3d GridFins::undeflected_moment_B_nm(int lane, const Eigen::Vector3d& cg_B_m,
-                                                   const Eigen::Vector3d& v_air_B_mps, double density_kgpm3,
-                                                   double mach) const {
-  TOUCHDOWN_CHECK(lane >= 0 && lane < n_padded(), lane);
-  const double load_scale = lane_.col(kDeployed)[lane] * lane_.col(kCoefficientScale)[lane];
-  Eigen::Vector3d total = Eigen::Vector3d::Zero();
-  for (int k = 0; k < n_fins(); ++k)
-    total += fin_moment(fin_flow_at(k, load_scale, cg_B_m, v_air_B_mps, Eigen::Vector3d::Zero(), density_kgpm3, mach),
-                        0.0, nullptr);
-  return total;
 }
 
 Eigen::Vector3d GridFins::fin_moment(const FinFlow& f, double delta, Eigen::Vector3d* dmoment) const {

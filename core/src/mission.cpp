@@ -1612,17 +1612,17 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
     auto fits = [&](int deg) {
       const double th = deg * std::numbers::pi / 180.0;
       const Vec3 v_air_B(-std::cos(th), 0.0, std::sin(th));  // 180 deg - th total angle of attack
-      // The body's moment and the fins' own at zero deflection: the allocation cancels that first
-      // (at 15 deg and 10 kPa it is as large as the body's), so a cone of the body's alone allowed
-      // 20-24 deg where the body could not pass 15 deg with fins and gimbal saturated.
-      Vec3 m_B = body_aero_moment_B_nm(*veh.aero_table, mach_air, airspeed * v_air_B, qbar_air, cg);
-      if (fins_out) m_B += fins->undeflected_moment_B_nm(i, cg, airspeed * v_air_B, rho, mach_air);
-      return m_B.norm() <= budget;
+      // The body's moment only: the grid fins' own restoring moment at an angle to the flow (as
+      // large as the body's at 15 deg and 10 kPa) is left out on purpose. With it the cone at
+      // 600-900 m is 9-10 deg instead of 20-22 and the gimbal no longer saturates there, but the
+      // runs that saturated still touch down hard, faster (less divert), and no other run changes
+      // (mission_phases.md, session 5).
+      return body_aero_moment_B_nm(*veh.aero_table, mach_air, airspeed * v_air_B, qbar_air, cg).norm() <= budget;
     };
     // Warm start from the lane's previous step (the cone moves by a degree or so per step): one or
-    // two evaluations narrow the bracket, two instead of five in the common case (the fins' term
-    // costs four table lookups per evaluation). Where the moment grows with the angle this is the
-    // degree a bisection over [0, 31] finds; where it does not, both find a crossing.
+    // two evaluations narrow the bracket, two instead of five in the common case. Where the moment
+    // grows with the angle this is the degree a bisection over [0, 31] finds; where it does not,
+    // both find a crossing.
     int lo = 0, hi = 31;  // fits(lo) is taken as true, fits(hi) as false
     const int prev = cone_prev_deg[ui];
     if (prev >= 1 && prev <= 30) {

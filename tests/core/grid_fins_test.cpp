@@ -244,26 +244,6 @@ TEST(GridFins, UndeflectedFinsAboveTheCgStabiliseAndDampLikeTailFeathers) {
   EXPECT_NEAR(lp.moment().x(), lpb.moment().x(), 1e-9 * std::fabs(lpb.moment().x()));
 }
 
-TEST(GridFins, UndeflectedMomentIsTheLoadsModelsAtZeroDeflectionWhateverTheFinsHold) {
-  // The holdable-attitude check asks for the fins' own moment at an attitude the vehicle does not
-  // have: it must be add_loads()'s moment with every fin at zero, for any flow, CG and deployed
-  // fraction, and ignore the deflections the lane holds now.
-  const Eigen::Vector3d v_air(-180.0, 25.0, -40.0), cg(14.0, 0.1, -0.05);
-  const double rho = 0.9, mach = 0.55;
-  for (const double fraction : {1.0, 0.4}) {
-    GridFins zero(default_config(), 1);
-    deploy_with(zero, {0, 0, 0, 0}, fraction);
-    const Eigen::Vector3d expected = loads_of(zero, Flow(zero.n_padded(), v_air, rho, mach, cg)).moment();
-    GridFins held(default_config(), 1);
-    deploy_with(held, {10 * kDeg, -5 * kDeg, 3 * kDeg, 0.0}, fraction);
-    const Eigen::Vector3d got = held.undeflected_moment_B_nm(0, cg, v_air, rho, mach);
-    ASSERT_GT(expected.norm(), 1e3);  // a real restoring moment at 14 deg of crossflow (N m)
-    EXPECT_LT((got - expected).norm(), kLoadRelTol * expected.norm()) << fraction;
-  }
-  GridFins stowed(default_config(), 1);
-  EXPECT_EQ(stowed.undeflected_moment_B_nm(0, cg, v_air, rho, mach).norm(), 0.0);
-}
-
 // A subsonic descent condition (by default with a small crossflow, whose static fin moment the
 // allocation trims), CG at 15 m, fins deployed and undeflected.
 struct Scenario {

@@ -178,14 +178,6 @@ class GridFins {
                          double* max_moment_x_nm,
                          const std::array<const double*, 3>& w_B_radps = {nullptr, nullptr, nullptr}) const;
 
-  /// [N m] Moment about the CG `cg_B_m` [m, body axes] of all fins of lane `lane` held at zero
-  /// deflection, for the air-relative velocity `v_air_B_mps` [m/s, body axes, no body rates] at
-  /// `density_kgpm3` and `mach` (the lane's deployed fraction and coefficient scale apply): the
-  /// fins' own moment at an angle to the flow, which the allocation must cancel before it gives any
-  /// net moment. For a holdable-attitude check at an attitude the vehicle does not have yet.
-  Eigen::Vector3d undeflected_moment_B_nm(int lane, const Eigen::Vector3d& cg_B_m, const Eigen::Vector3d& v_air_B_mps,
-                                          double density_kgpm3, double mach) const;
-
  private:
   enum Field : int { kCommand, kDeflection, kNumFields };
   enum LaneCol : int { kDeployCommand, kDeployed, kCoefficientScale, kTimeConstantScale, kNumLaneCols };
@@ -204,9 +196,6 @@ class GridFins {
   };
   FinFlow fin_flow(int fin, int lane, const CgArrays& cg, const std::array<const double*, 3>& v_air_B_mps,
                    const double* density_kgpm3, const double* mach, const std::array<const double*, 3>& w_B_radps) const;
-  /// The same for one fin from single values: `load_scale` = deployed fraction x coefficient scale.
-  FinFlow fin_flow_at(int fin, double load_scale, const Eigen::Vector3d& cg_B_m, const Eigen::Vector3d& v_air_B_mps,
-                      const Eigen::Vector3d& w_B_radps, double density_kgpm3, double mach) const;
   /// Moment of one fin about the CG at deflection `delta` and, if `dmoment` is non-null, its
   /// derivative with respect to delta (table slope by central differences).
   Eigen::Vector3d fin_moment(const FinFlow& f, double delta, Eigen::Vector3d* dmoment) const;
