@@ -34,6 +34,14 @@ Vec3 unit_or(const Vec3& v, const Vec3& fallback) {
   return n > 1e-12 ? Vec3(v / n) : fallback;
 }
 
+/// [same unit as v_N] A local North-East-Down vector `v_N` in E axes, at the point whose geodetic
+/// latitude and longitude have the sines and cosines sl, cl, so, co: north = (-sl co, -sl so, cl),
+/// east = (-so, co, 0), down = -(cl co, cl so, sl) (the columns of R_EN, core/frames.h). For the
+/// wind forecast, which the predictor and the GNC evaluate at every step.
+Vec3 ned_to_E(double sl, double cl, double so, double co, const Vec3& v_N) {
+  return Vec3(-sl * co, -sl * so, cl) * v_N.x() + Vec3(-so, co, 0.0) * v_N.y() - Vec3(cl * co, cl * so, sl) * v_N.z();
+}
+
 /// Standard normals from a run's key: the deterministic default noise of a lane (the campaign
 /// passes its own counter-based source through LaneInputs::noise).
 std::shared_ptr<const NormalSource> default_noise() {
@@ -637,8 +645,7 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
     fast_geodetic(ellipsoid, p.x(), p.y(), p.z(), sl, cl, so, co, alt);
     Vec3 v_air = v;
     if (wind) {
-      const Vec3 w_N = wind->at(alt);
-      v_air -= Vec3(-sl * co, -sl * so, cl) * w_N.x() + Vec3(-so, co, 0.0) * w_N.y() - Vec3(cl * co, cl * so, sl) * w_N.z();
+      v_air -= ned_to_E(sl, cl, so, co, wind->at(alt));
     }
     double temp_k, pres_pa, rho, a_sound;
     us76_table().view().eval(std::clamp(alt, kUs76MinAltitude_m, kUs76MaxAltitude_m), temp_k, pres_pa, rho, a_sound);
@@ -1042,8 +1049,7 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
   // depend on its angle to this airflow.
   Vec3 v_air = v;
   if (forecast_wind[ui] && ph >= MissionPhase::meco_coast) {
-    const Vec3 w_N = forecast_wind[ui]->at(alt);
-    v_air -= north_E * w_N.x() + east_E * w_N.y() - up_E * w_N.z();
+    v_air -= ned_to_E(sl, cl, so, co, forecast_wind[ui]->at(alt));
   }
   const double airspeed = v_air.norm();
   const Vec3 air_hat = unit_or(v_air, v_hat);
