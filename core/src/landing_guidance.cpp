@@ -203,6 +203,12 @@ double troposphere_density_kgpm3(double height_m, double density_pad_kgpm3, doub
   return density_pad_kgpm3 * std::exp(kTroposphereDensityExponent * std::log(ratio));
 }
 
+double percussion_distance_m(double inertia_kgm2, double mass_kg, double gimbal_to_cg_m) noexcept {
+  const bool ok = finite(inertia_kgm2) && finite(mass_kg) && finite(gimbal_to_cg_m) && inertia_kgm2 > 0.0 &&
+                  mass_kg > 0.0 && gimbal_to_cg_m > 0.0;
+  return ok ? inertia_kgm2 / (mass_kg * gimbal_to_cg_m) : 0.0;
+}
+
 void validate(const LandingGuidanceConfig& c, const std::string& context) {
   FieldChecker ck{IssueList(context), context};
   const double pi = 3.14159265358979323846;

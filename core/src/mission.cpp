@@ -1521,8 +1521,23 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       // The throttle acts through a lag and a rate limit: plan from where the vehicle will be when
       // the command has taken effect (position advanced by the lag at the present velocity).
       const double lead_s = veh.engines.engine.throttle_time_constant_s + 0.5 * h_gnc;
-      const gnc::LandingCommand cmd =
-          gnc::landing_guidance_one(lb.guidance, p_PBcm_G + lead_s * v_G, v_G, a_ext_G, mass_kg, thrust_max);
+      Vec3 p_plan_G = p_PBcm_G + lead_s * v_G, v_plan_G = v_G;
+      if (lb.steer_percussion_point) {
+        // Steer the gimbal's centre of percussion, d = I / (m L) ahead of the centre of mass on
+        // the thrust axis (horizontal components; the vertical plan stays on the centre of mass):
+        // a lateral loop on the centre of mass fights a right-half-plane zero at sqrt(T L / I),
+        // 1.4 rad/s here. Default campaign, 300 runs: 177 -> 221 landed (seed 7: 162 -> 213).
+        const double arm = cg.x() - veh.engines.p_BoGimbal_B_m[static_cast<std::size_t>(lb.engine)].x();
+        const double d = gnc::percussion_distance_m(i_yy[ui], mass_kg, arm);
+        const Vec3 x_E = R_EB.col(0);
+        Vec3 dp_G = R_EG.transpose() * (d * x_E);
+        Vec3 dv_G = R_EG.transpose() * (d * (R_EB * w_B).cross(x_E));
+        dp_G.z() = 0.0;
+        dv_G.z() = 0.0;
+        p_plan_G += dp_G;
+        v_plan_G += dv_G;
+      }
+      const gnc::LandingCommand cmd = gnc::landing_guidance_one(lb.guidance, p_plan_G, v_plan_G, a_ext_G, mass_kg, thrust_max);
       set_engines({lb.engine}, std::isfinite(cmd.throttle) ? cmd.throttle : 1.0);
       // Upper part of the burn (above gravity_turn_height_m): thrust against the velocity, tilted
       // to move the predicted stop point (the predictor flying this burn at the present throttle)

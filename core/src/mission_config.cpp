@@ -207,11 +207,13 @@ void parse_landing(TomlReader& reader, const toml::table& t, LandingBurnConfig& 
                {"touchdown_speed_mps", &g.touchdown_speed_mps, 1.0, positive, "> 0 m/s", "m/s"},
                {"lateral_lead_s", &g.lateral_lead_s, 1.0, non_negative, ">= 0 s", "seconds"},
                {"lateral_min_tgo_s", &g.lateral_min_tgo_s, 1.0, positive, "> 0 s", "seconds"}},
-              {"sensed_disturbance", "schedule_bounds_divert_only"});
+              {"sensed_disturbance", "schedule_bounds_divert_only", "steer_percussion_point"});
   if (const auto on = reader.boolean(t, "landing_burn", "sensed_disturbance", Need::optional, "true or false"))
     l.sensed_disturbance = *on;
   if (const auto on = reader.boolean(t, "landing_burn", "schedule_bounds_divert_only", Need::optional, "true or false"))
     g.schedule_bounds_divert_only = *on;
+  if (const auto on = reader.boolean(t, "landing_burn", "steer_percussion_point", Need::optional, "true or false"))
+    l.steer_percussion_point = *on;
   l.engine = static_cast<int>(engine) - 1;
   p.tilt_max_rad = g.tilt_max_rad;
   p.lateral_lead_s = g.lateral_lead_s;

@@ -260,6 +260,24 @@ LandingGuidanceConfig default_guidance() { return LandingGuidanceConfig{}; }
 // Tolerance for closed-form comparisons: a few ulp of O(10) m/s^2 quantities.
 constexpr double kAlgebraTol = 1e-12;
 
+TEST(LandingGuidance, PercussionPointDoesNotMoveUnderAGimbalForce) {
+  // The booster near touchdown: I = 4.0e6 kg m^2, m = 28 t, gimbal 11.8 m behind the CG. A lateral
+  // force F at the gimbal gives the CG F / m and the body F L / I; the point d ahead of the CG
+  // moves at F / m - (F L / I) d, zero at the centre of percussion (rigid-body kinematics).
+  const double inertia = 4.0e6, mass = 28000.0, arm = 11.8, force = 5000.0;
+  const double d = gnc::percussion_distance_m(inertia, mass, arm);
+  EXPECT_NEAR(d, 12.106537530266344, 1e-9);
+  const double a_cg = force / mass, alpha = force * arm / inertia;
+  EXPECT_NEAR(a_cg - alpha * d, 0.0, 1e-12 * a_cg);
+  // Another point, e.g. the CG itself or twice as far, does move (the test can fail).
+  EXPECT_GT(std::fabs(a_cg - alpha * 0.5 * d), 0.4 * a_cg);
+  for (const double bad : {0.0, -1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    EXPECT_EQ(gnc::percussion_distance_m(bad, mass, arm), 0.0);
+    EXPECT_EQ(gnc::percussion_distance_m(inertia, bad, arm), 0.0);
+    EXPECT_EQ(gnc::percussion_distance_m(inertia, mass, bad), 0.0);
+  }
+}
+
 TEST(LandingGuidance, VerticalChannelIsTheHoverslamConstantDeceleration) {
   const LandingGuidanceConfig cfg = default_guidance();
   const double h = 1000.0, s = 150.0, m = 30e3;

@@ -64,6 +64,7 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
                            "[ascent]\nqbar_limit_pa = -5.0\nmeco_propellant_kg = 1e4\nbogus_key = 1\ncross_track_max_deg = 12.0\n"
                            "[entry_burn]\nengines = [1, 12]\n[descent]\nzem_gain = -1.0\nwind_forecast = \"yes\"\n"
                            "[landing_burn]\nsensed_disturbance = 1\ngravity_turn_height_m = -10.0\nschedule_bounds_divert_only = 0\n"
+                           "steer_percussion_point = \"yes\"\n"
                            "[run]\n[[run.step_windows]]\nfrom_s = 200.0\nuntil_s = 100.0\nstep_s = 0.03\n"
                            "[[run.step_windows]]\nfrom_s = 50.0\nuntil_s = 300.0\nstep_s = 0.04\n"
                            "[[run.step_windows]]\nfrom_s = 400.0\n[[failures]]\nengine = 3\n";
@@ -86,6 +87,7 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
     EXPECT_NE(what.find("landing_burn.sensed_disturbance"), std::string::npos) << what;
     EXPECT_NE(what.find("landing_burn.gravity_turn_height_m"), std::string::npos) << what;
     EXPECT_NE(what.find("landing_burn.schedule_bounds_divert_only"), std::string::npos) << what;
+    EXPECT_NE(what.find("landing_burn.steer_percussion_point"), std::string::npos) << what;
     // Step windows: a step must fit the GNC period (0.03 s against 0.02 s), a window must end after
     // it starts, windows must not overlap, and every window names all three keys.
     EXPECT_NE(what.find("run.step_windows[0].step_s"), std::string::npos) << what;
@@ -171,8 +173,8 @@ TEST(Mission, NominalTimelineAndLoads) {
   EXPECT_GT(r.propellant_left_kg, 0.0);
   EXPECT_LT(r.nav_error_at_touchdown_m, 5.0);  // GNSS-aided filter: metres, not tens of metres
   // Landed: on the deck within metres (range cutoff at MECO, entry burn aimed at the predicted
-  // landing point, grid fins, landing burn), soft and upright (about 0.5 m, 1.0 m/s vertical,
-  // 0.1 m/s horizontal, 0.3 deg, 1.8 deg/s), within issue 4's targets. The last seconds are
+  // landing point, grid fins, landing burn), soft and upright (about 0.3 m, 1.1 m/s vertical,
+  // 0.3 m/s horizontal, 0.2 deg, 0.7 deg/s), within issue 4's targets. The last seconds are
   // sensitive to the landing law's settings (docs/gnc/mission_phases.md).
   expect_issue4_landing(r);
   EXPECT_EQ(r.touchdown.tips_on_deck, 4);

@@ -135,6 +135,20 @@ LandingCommand landing_guidance_one(const LandingGuidanceConfig& config, const E
                                     const Eigen::Vector3d& v_EBcm_G_mps, const Eigen::Vector3d& a_ext_G_mps2,
                                     double mass_kg, double thrust_max_n) noexcept;
 
+/// [m] Distance along the thrust axis, forward of the centre of mass, of the centre of percussion
+/// of the gimbal point: d = I / (m L), with I [kg m^2] the pitch/yaw inertia about the centre of
+/// mass, m [kg] the mass and L [m] the distance from the gimbal point to the centre of mass. A
+/// lateral force F at the gimbal accelerates the centre of mass by F / m and turns the body at
+/// F L / I, so a point d forward of the centre of mass does not move at first: its lateral
+/// acceleration is (T/m) times the thrust axis's tilt alone, without the gimbal angle delta. For
+/// the centre of mass, a(s) = (T/m) delta (T L - I s^2) / (I s^2) has a right-half-plane zero at
+/// sqrt(T L / I) (1.4 rad/s for the booster in its landing burn), which bounds a lateral loop
+/// closed on the centre of mass to about half of that; a loop closed on this point has no such
+/// zero (e.g. Greensite, Analysis and Design of Space Vehicle Flight Control Systems, 1970, on the
+/// instantaneous centre of rotation of a thrust-vector-controlled vehicle). Returns 0 for
+/// non-positive or non-finite inputs.
+double percussion_distance_m(double inertia_kgm2, double mass_kg, double gimbal_to_cg_m) noexcept;
+
 // ---------------------------------------------------------------------------------------------
 // Ignition predictor
 // ---------------------------------------------------------------------------------------------

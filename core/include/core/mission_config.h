@@ -153,6 +153,12 @@ struct LandingBurnConfig {
   /// [m] the law aims the leg tips this high above the deck (its plan reaches the touchdown speed
   /// there, leaving the throttle actuator's lag and rate limit a margin in the last metres).
   double aim_height_m = 0.0;
+  /// The point whose horizontal position and velocity the ZEM/ZEV law steers: false, the centre of
+  /// mass; true, the gimbal's centre of percussion (gnc::percussion_distance_m ahead of the centre
+  /// of mass along the thrust axis), which removes the right-half-plane zero of gimballed lateral
+  /// control from the loop (docs/gnc/mission_phases.md). The vertical channel keeps the centre of
+  /// mass; at touchdown, upright and nearly still, the two points coincide horizontally.
+  bool steer_percussion_point = false;
 };
 
 /// Navigation settings.
