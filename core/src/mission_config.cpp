@@ -255,61 +255,61 @@ void parse_control(TomlReader& reader, const toml::table& t, ControlConfig& c) {
                {"descent_wn_floor_radps", &c.descent_wn_floor_radps, 1.0, positive, "> 0 rad/s", "rad/s"}});
 }
 
+/// Calls `each(table, prefix)` for every table of the array of tables `key` of `parent` (named
+/// `name` in messages, e.g. "run.step_windows"), prefix "name[k]"; reports a non-array or a
+/// non-table element as expecting `what` (e.g. "from_s, until_s and step_s").
+template <typename Each>
+void for_each_array_table(TomlReader& reader, const toml::table& parent, std::string_view key, const std::string& name,
+                          const std::string& what, Each&& each) {
+  const toml::node* node = parent.get(key);
+  if (!node) return;
+  const toml::array* arr = node->as_array();
+  if (!arr) {
+    reader.add(node, name, "expected an array of tables [[" + name + "]] with " + what);
+    return;
+  }
+  for (std::size_t k = 0; k < arr->size(); ++k) {
+    const std::string prefix = name + "[" + std::to_string(k) + "]";
+    if (const toml::table* t = (*arr)[k].as_table()) {
+      each(*t, prefix);
+    } else {
+      reader.add(&(*arr)[k], prefix, "expected a table with " + what);
+    }
+  }
+}
+
 void parse_run(TomlReader& reader, const toml::table& t, MissionRunConfig& r) {
   read_fields(reader, t, "run",
               {{"step_s", &r.step_s, 1.0, [](double v) { return v > 0 && v <= 0.05; }, "in (0, 0.05] s", "seconds"},
                {"output_rate_hz", &r.output_rate_hz, 1.0, positive, "> 0 Hz", "Hz"},
                {"t_start_since_j2000_s", &r.t_start_since_j2000_s, 1.0, any, "seconds", "seconds since J2000"}},
               {"step_windows"});
-  const toml::node* node = t.get("step_windows");
-  if (!node) return;
-  const toml::array* arr = node->as_array();
-  if (!arr) {
-    reader.add(node, "run.step_windows", "expected an array of tables [[run.step_windows]] with from_s, until_s and step_s");
-    return;
-  }
-  for (std::size_t k = 0; k < arr->size(); ++k) {
-    const std::string prefix = "run.step_windows[" + std::to_string(k) + "]";
-    const toml::table* w = (*arr)[k].as_table();
-    if (!w) {
-      reader.add(&(*arr)[k], prefix, "expected a table with from_s, until_s and step_s");
-      continue;
-    }
-    StepWindow win{kNaN(), kNaN(), kNaN()};
-    read_fields(reader, *w, prefix,
-                {{"from_s", &win.from_s, 1.0, non_negative, ">= 0 s", "mission time in seconds"},
-                 {"until_s", &win.until_s, 1.0, non_negative, ">= 0 s", "mission time in seconds"},
-                 {"step_s", &win.step_s, 1.0, [](double v) { return v > 0 && v <= 0.1; }, "in (0, 0.1] s", "seconds"}});
-    for (const char* key : {"from_s", "until_s", "step_s"})
-      if (!w->contains(key)) reader.add(w, prefix + "." + key, "missing required key");
-    if (std::isfinite(win.from_s) && std::isfinite(win.until_s) && std::isfinite(win.step_s)) r.step_windows.push_back(win);
-  }
+  for_each_array_table(reader, t, "step_windows", "run.step_windows", "from_s, until_s and step_s",
+                       [&](const toml::table& w, const std::string& prefix) {
+                         StepWindow win{kNaN(), kNaN(), kNaN()};
+                         read_fields(reader, w, prefix,
+                                     {{"from_s", &win.from_s, 1.0, non_negative, ">= 0 s", "mission time in seconds"},
+                                      {"until_s", &win.until_s, 1.0, non_negative, ">= 0 s", "mission time in seconds"},
+                                      {"step_s", &win.step_s, 1.0, [](double v) { return v > 0 && v <= 0.1; },
+                                       "in (0, 0.1] s", "seconds"}});
+                         for (const char* key : {"from_s", "until_s", "step_s"})
+                           if (!w.contains(key)) reader.add(&w, prefix + "." + key, "missing required key");
+                         if (std::isfinite(win.from_s) && std::isfinite(win.until_s) && std::isfinite(win.step_s))
+                           r.step_windows.push_back(win);
+                       });
 }
 
 void parse_failures(TomlReader& reader, const toml::table& root, std::vector<EngineFailure>& out, int n_engines) {
-  const toml::node* node = root.get("failures");
-  if (!node) return;
-  const toml::array* arr = node->as_array();
-  if (!arr) {
-    reader.add(node, "failures", "expected an array of tables [[failures]] with engine and t_s");
-    return;
-  }
-  for (std::size_t k = 0; k < arr->size(); ++k) {
-    const std::string prefix = "failures[" + std::to_string(k) + "]";
-    const toml::table* t = (*arr)[k].as_table();
-    if (!t) {
-      reader.add(&(*arr)[k], prefix, "expected a table with engine and t_s");
-      continue;
-    }
+  for_each_array_table(reader, root, "failures", "failures", "engine and t_s", [&](const toml::table& t, const std::string& prefix) {
     double engine = kNaN(), t_s = kNaN();
-    read_fields(reader, *t, prefix,
+    read_fields(reader, t, prefix,
                 {{"engine", &engine, 1.0, [&](double v) { return std::floor(v) == v && v >= 1 && v <= n_engines; },
                   "an engine number of the vehicle (1..9)", "engine number"},
                  {"t_s", &t_s, 1.0, non_negative, ">= 0 s", "mission time in seconds"}});
-    if (!t->contains("engine")) reader.add(t, prefix + ".engine", "missing required key (engine number 1..9)");
-    if (!t->contains("t_s")) reader.add(t, prefix + ".t_s", "missing required key (mission time in seconds)");
+    if (!t.contains("engine")) reader.add(&t, prefix + ".engine", "missing required key (engine number 1..9)");
+    if (!t.contains("t_s")) reader.add(&t, prefix + ".t_s", "missing required key (mission time in seconds)");
     if (std::isfinite(engine) && std::isfinite(t_s)) out.push_back({static_cast<int>(engine) - 1, t_s});
-  }
+  });
 }
 
 }  // namespace
