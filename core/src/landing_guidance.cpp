@@ -78,7 +78,8 @@ void landing_guidance_impl(const LandingGuidanceConfig& c, const LandingGuidance
   const double tan_max = std::tan(c.tilt_max_rad);
   const double tan_term = std::tan(c.tilt_terminal_rad);
   const double cos_max = std::cos(c.tilt_max_rad);
-  const double cot_gs = 1.0 / std::tan(c.glide_slope_rad);
+  const bool gs_on = c.glide_slope_rad > 0.0;  // 0: no glide-slope constraint
+  const double cot_gs = gs_on ? 1.0 / std::tan(c.glide_slope_rad) : 0.0;
   const double inv_blend = 1.0 / (c.blend_altitude_m - c.terminal_altitude_m);
   for (int i = 0; i < in.n; ++i) {
     const double pN = in.p_PBcm_G_m[0][i], pE = in.p_PBcm_G_m[1][i], pD = in.p_PBcm_G_m[2][i];
@@ -115,8 +116,12 @@ void landing_guidance_impl(const LandingGuidanceConfig& c, const LandingGuidance
     const double t_lat = std::max(t_go - c.lateral_lead_s, c.lateral_min_tgo_s);
     const double k_r = 6.0 / (t_lat * t_lat);
     const double k_v = 4.0 / t_lat;
-    double aN = -k_r * pN - k_v * vN - eN;
-    double aE = -k_r * pE - k_v * vE - eE;
+    // Speed command -(k_r / k_v) r capped by the braking budget (scale 1 when off or within it).
+    const double v_ref = (k_r / k_v) * std::sqrt(pN * pN + pE * pE);
+    const double v_cap = c.lateral_brake_mps2 * std::max(t_go - c.lateral_brake_lag_s, 0.0);
+    const double r_scale = (c.lateral_brake_mps2 > 0.0 && v_ref > v_cap) ? v_cap / v_ref : 1.0;
+    double aN = -k_r * r_scale * pN - k_v * vN - eN;
+    double aE = -k_r * r_scale * pE - k_v * vE - eE;
 
     // Glide slope: keep the position predicted `horizon` ahead inside the cone r <= h cot(gs).
     const double r = std::sqrt(pN * pN + pE * pE);
@@ -128,11 +133,11 @@ void landing_guidance_impl(const LandingGuidanceConfig& c, const LandingGuidance
     const double dt_gs = std::max(std::min(c.glide_slope_horizon_s, t_go), kMinGlideSlopeHorizon_s);
     const double h_pred = std::max(h - s * dt_gs + 0.5 * a_net * dt_gs * dt_gs, 0.0);
     const double a_r_max = 2.0 * (h_pred * cot_gs - r - v_r * dt_gs) / (dt_gs * dt_gs) - a_ext_r;
-    const double a_r_new = std::min(a_r, a_r_max);
+    const double a_r_new = gs_on ? std::min(a_r, a_r_max) : a_r;
     aN += (a_r_new - a_r) * rhN;
     aE += (a_r_new - a_r) * rhE;
     const bool gs_clipped = a_r_new < a_r && r > kMinRadius_m;
-    const bool gs_violated = r > std::max(h, 0.0) * cot_gs;
+    const bool gs_violated = gs_on && r > std::max(h, 0.0) * cot_gs;
 
     // Tilt limit scheduled on height (tangent interpolated), then the thrust left for lateral.
     // With schedule_bounds_divert_only the schedule bounds a + a_ext (the divert) and the sum is
@@ -225,12 +230,16 @@ void validate(const LandingGuidanceConfig& c, const std::string& context) {
   ck.require(c.blend_altitude_m > c.terminal_altitude_m && finite(c.blend_altitude_m), "blend_altitude_m",
              c.blend_altitude_m, "must be > terminal_altitude_m");
   ck.require(c.lateral_lead_s >= 0.0 && finite(c.lateral_lead_s), "lateral_lead_s", c.lateral_lead_s, "must be >= 0");
+  ck.require(c.lateral_brake_mps2 >= 0.0 && finite(c.lateral_brake_mps2), "lateral_brake_mps2", c.lateral_brake_mps2,
+             "must be >= 0 (0: off)");
+  ck.require(c.lateral_brake_lag_s >= 0.0 && finite(c.lateral_brake_lag_s), "lateral_brake_lag_s", c.lateral_brake_lag_s,
+             "must be >= 0");
   ck.require(c.lateral_min_tgo_s > 0.0 && finite(c.lateral_min_tgo_s), "lateral_min_tgo_s", c.lateral_min_tgo_s,
              "must be > 0");
   ck.require(c.touchdown_speed_mps > 0.0 && finite(c.touchdown_speed_mps), "touchdown_speed_mps",
              c.touchdown_speed_mps, "must be > 0 (a non-hovering vehicle must not stop above the pad)");
-  ck.require(c.glide_slope_rad > 0.0 && c.glide_slope_rad < 0.5 * pi, "glide_slope_rad", c.glide_slope_rad,
-             "must be in (0, pi/2)");
+  ck.require(c.glide_slope_rad >= 0.0 && c.glide_slope_rad < 0.5 * pi, "glide_slope_rad", c.glide_slope_rad,
+             "must be in [0, pi/2) (0: no glide slope)");
   ck.require(c.glide_slope_horizon_s > 0.0 && finite(c.glide_slope_horizon_s), "glide_slope_horizon_s",
              c.glide_slope_horizon_s, "must be > 0");
   ck.require(c.drag_plan_weight >= 0.0 && c.drag_plan_weight <= 1.0, "drag_plan_weight", c.drag_plan_weight,

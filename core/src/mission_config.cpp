@@ -206,7 +206,9 @@ void parse_landing(TomlReader& reader, const toml::table& t, LandingBurnConfig& 
                {"glide_slope_deg", &g.glide_slope_rad, kDegToRad, [](double v) { return v >= 0 && v < 90; }, "in [0, 90) deg", "degrees"},
                {"touchdown_speed_mps", &g.touchdown_speed_mps, 1.0, positive, "> 0 m/s", "m/s"},
                {"lateral_lead_s", &g.lateral_lead_s, 1.0, non_negative, ">= 0 s", "seconds"},
-               {"lateral_min_tgo_s", &g.lateral_min_tgo_s, 1.0, positive, "> 0 s", "seconds"}},
+               {"lateral_min_tgo_s", &g.lateral_min_tgo_s, 1.0, positive, "> 0 s", "seconds"},
+               {"lateral_brake_mps2", &g.lateral_brake_mps2, 1.0, non_negative, ">= 0 m/s^2 (0: off)", "m/s^2"},
+               {"lateral_brake_lag_s", &g.lateral_brake_lag_s, 1.0, non_negative, ">= 0 s", "seconds"}},
               {"sensed_disturbance", "schedule_bounds_divert_only", "steer_percussion_point"});
   if (const auto on = reader.boolean(t, "landing_burn", "sensed_disturbance", Need::optional, "true or false"))
     l.sensed_disturbance = *on;

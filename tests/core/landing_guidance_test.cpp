@@ -315,6 +315,45 @@ TEST(LandingGuidance, LateralChannelIsZemZevWithLeadTime) {
   EXPECT_EQ(c.flags & landing_flag::kTiltLimited, 0u);
 }
 
+TEST(LandingGuidance, BrakingBudgetCapsTheSpeedCommandTowardThePad) {
+  LandingGuidanceConfig cfg = default_guidance();
+  cfg.lateral_lead_s = 0.0;
+  cfg.lateral_brake_mps2 = 2.0;
+  cfg.lateral_brake_lag_s = 1.0;
+  const double h = 200.0, s = 50.0, m = 30e3;
+  const auto lateral = [&](const LandingGuidanceConfig& c, const Eigen::Vector3d& p, const Eigen::Vector3d& v) {
+    const LandingCommand out = landing_guidance_one(c, p, v, Eigen::Vector3d::Zero(), m, kThrustSeaLevel_n);
+    return std::pair<Eigen::Vector3d, double>(out.throttle * kThrustSeaLevel_n / m * out.u_thrust_G, out.t_go_s);
+  };
+  // 80 m from the pad at t_go = 7.9 s: the ZEM/ZEV speed command 1.5 r / t_lat = 15.2 m/s exceeds
+  // the budget 2 m/s^2 x (t_go - 1 s) = 13.8 m/s, so the law is a = k_v (v_cap r_hat_to_pad - v).
+  const Eigen::Vector3d p(0.0, -80.0, -h), v(0.0, 9.0, s);
+  const auto [a, t_go] = lateral(cfg, p, v);
+  const double k_v = 4.0 / t_go;
+  const double v_cap = cfg.lateral_brake_mps2 * (t_go - cfg.lateral_brake_lag_s);
+  ASSERT_LT(v_cap, 1.5 * 80.0 / t_go);  // the cap binds
+  EXPECT_NEAR(a.y(), k_v * (v_cap - v.y()), 1e-9);
+  EXPECT_NEAR(a.x(), 0.0, 1e-12);
+  // Off (budget 0), and on but not binding (near the pad): the ZEM/ZEV law bit for bit.
+  LandingGuidanceConfig off = cfg;
+  off.lateral_brake_mps2 = 0.0;
+  const auto [a_off, t_off] = lateral(off, p, v);
+  EXPECT_NEAR(a_off.y(), -6.0 * p.y() / (t_off * t_off) - 4.0 * v.y() / t_off, 1e-9);
+  EXPECT_GT(a_off.y(), a.y());  // uncapped, it would accelerate harder toward the pad
+  const Eigen::Vector3d p_near(3.0, -4.0, -h), v_near(-0.5, 1.0, s);
+  EXPECT_EQ(lateral(cfg, p_near, v_near).first, lateral(off, p_near, v_near).first);
+  // Within the lag of touchdown the speed command is zero: pure damping of the lateral velocity,
+  // whatever the distance (tilt schedule and glide slope out of the way for this check).
+  LandingGuidanceConfig low = cfg;
+  low.terminal_altitude_m = 0.0;
+  low.blend_altitude_m = 1.0;
+  low.glide_slope_rad = 0.0;
+  const Eigen::Vector3d p_low(0.0, -30.0, -4.0), v_low(0.0, 2.0, 8.0);
+  const auto [a_low, t_low] = lateral(low, p_low, v_low);
+  ASSERT_LT(t_low, low.lateral_brake_lag_s);
+  EXPECT_NEAR(a_low.y(), -4.0 / std::max(t_low, low.lateral_min_tgo_s) * v_low.y(), 1e-9);
+}
+
 TEST(LandingGuidance, TiltSaturationKeepsTheVerticalChannel) {
   const LandingGuidanceConfig cfg = default_guidance();
   const double h = 1000.0, s = 150.0, m = 30e3;
@@ -421,6 +460,39 @@ TEST(LandingGuidance, GlideSlopeClipsOutwardLateralAcceleration) {
   const LandingCommand outside =
       landing_guidance_one(cfg, {2.0 * r, 0.0, -h}, {0.0, 0.0, 40.0}, Eigen::Vector3d::Zero(), 28e3, kThrustSeaLevel_n);
   EXPECT_NE(outside.flags & landing_flag::kGlideSlopeViolated, 0u);
+}
+
+TEST(LandingGuidance, GlideSlopeZeroIsNoConstraint) {
+  LandingGuidanceConfig cfg = default_guidance();
+  cfg.glide_slope_rad = 0.0;
+  cfg.lateral_brake_mps2 = 3.5;  // the law itself asks for little inward acceleration
+  cfg.lateral_brake_lag_s = 1.0;
+  EXPECT_NO_THROW(validate(cfg, "glide slope off"));
+  LandingGuidanceConfig open = cfg;
+  open.glide_slope_rad = 1e-6;  // open to the horizon, but its clip still acts near touchdown
+  // 20 m off, 1.6 s before touchdown: within the look-ahead the predicted height is zero (the
+  // hoverslam ends there), so any cone demands r + v_r t_go -> 0, a radial acceleration of
+  // -2 (r + v_r t) / t^2 = -17 m/s^2; with the constraint off the law keeps its braking command.
+  const Eigen::Vector3d p(20.0, 0.0, -3.0), v(1.0, 0.0, 3.0);
+  const LandingCommand c_off = landing_guidance_one(cfg, p, v, Eigen::Vector3d::Zero(), 28e3, kThrustSeaLevel_n);
+  const LandingCommand c_open = landing_guidance_one(open, p, v, Eigen::Vector3d::Zero(), 28e3, kThrustSeaLevel_n);
+  EXPECT_NE(c_open.flags & landing_flag::kGlideSlopeClipped, 0u);
+  EXPECT_EQ(c_off.flags & (landing_flag::kGlideSlopeClipped | landing_flag::kGlideSlopeViolated), 0u);
+  EXPECT_TRUE(c_off.u_thrust_G.allFinite());
+  LandingGuidanceConfig bad = cfg;
+  bad.glide_slope_rad = -0.1;
+  bad.lateral_brake_mps2 = -1.0;
+  bad.lateral_brake_lag_s = std::numeric_limits<double>::infinity();
+  try {
+    validate(bad, "m.toml");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_THAT(msg, ::testing::HasSubstr("3 problems"));
+    EXPECT_THAT(msg, ::testing::HasSubstr("m.toml.glide_slope_rad = -0.1: must be in [0, pi/2)"));
+    EXPECT_THAT(msg, ::testing::HasSubstr("m.toml.lateral_brake_mps2 = -1: must be >= 0 (0: off)"));
+    EXPECT_THAT(msg, ::testing::HasSubstr("m.toml.lateral_brake_lag_s = inf: must be >= 0"));
+  }
 }
 
 TEST(LandingGuidance, InvalidInputGivesNaNAndFlagNotAClampedCommand) {

@@ -75,6 +75,13 @@ struct LandingGuidanceConfig {
   double blend_altitude_m = 30.0;       ///< [m] above: tilt limit = tilt_max_rad; linear between
   double lateral_lead_s = 3.0;          ///< [s] lateral divert completes this long before touchdown
   double lateral_min_tgo_s = 1.5;       ///< [s] floor of the lateral time-to-go (bounds ZEM/ZEV gains)
+  /// [m/s^2] braking budget of the lateral speed command (0: off). The lateral law is
+  /// a = k_v (v_ref - v) - a_ext with v_ref = -(k_r / k_v) r (the ZEM/ZEV law unchanged); with a
+  /// budget > 0, |v_ref| <= lateral_brake_mps2 * max(t_go - lateral_brake_lag_s, 0): the law never
+  /// asks for a speed toward the target that the tilt schedule cannot take out before touchdown
+  /// (it gives up position, of which the deck has plenty, for touchdown speed).
+  double lateral_brake_mps2 = 0.0;
+  double lateral_brake_lag_s = 0.0;     ///< [s] attitude response time taken off t_go in the cap above
   double touchdown_speed_mps = 0.75;    ///< [m/s] target downward speed at h = 0 (> 0: never stops above the pad)
   double glide_slope_rad = 0.7853981633974483;  ///< [rad] minimum elevation of the vehicle seen from the pad (45 deg)
   double glide_slope_horizon_s = 2.0;   ///< [s] look-ahead of the glide-slope clip
