@@ -656,7 +656,10 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
     const double airspeed = v_air.norm();
     a -= 0.5 * rho * k_drag * drag_area_m2(airspeed / a_sound) * airspeed / mass_kg * v_air;
     if (burn && speed > 1.0) a -= entry_thrust / mass_kg * v / speed;
-    if (landing && speed > 1e-3) a -= landing_thrust / mass_kg * v / speed;
+    // The landing burn's thrust against the forecast-relative airflow: the booster flies inside the
+    // holdable cone around it (engine first, statically stable), so in a 10 m/s head wind its
+    // thrust brakes the ground speed harder than a burn against the Earth-relative velocity.
+    if (landing && airspeed > 1e-3) a -= landing_thrust / mass_kg * v_air / airspeed;
     return a;
   };
   double t = 0;
