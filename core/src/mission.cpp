@@ -184,6 +184,7 @@ struct MissionBatch::Impl {
   std::vector<std::uint8_t> throttled_down;
   std::vector<std::uint8_t> out_of_propellant;
   std::vector<double> last_predict_t;
+  std::vector<Vec3> imu_prev_w_B;  // true angular rate at the last step's end (gyro interpolation)
   std::vector<Vec3> predicted_impact_E;
   std::vector<double> predicted_tof_s;
   /// Drag scale estimated in flight: measured specific force over the predictor's drag model while
@@ -374,6 +375,7 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   throttled_down.assign(unp, 0);
   out_of_propellant.assign(unp, 0);
   last_predict_t.assign(unp, -1e9);
+  imu_prev_w_B.assign(unp, Vec3::Constant(kNaN));
   predicted_impact_E.assign(unp, Vec3::Zero());
   predicted_tof_s.assign(unp, kNaN);
   drag_scale.assign(unp, 1.0);
@@ -596,10 +598,20 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
     } else {
       // The IMU samples at its own rate 1/h_imu (h = substeps h_imu): over a coarse step the mean
       // of its samples is the measurement over the step (white noise N / sqrt(h), biases averaged).
+      // The specific force is this step's (the loads are held over the step; the last derivative
+      // evaluation has this step's thrust). The angular rate is a state that moves within the step:
+      // each gyro sample sees it interpolated linearly between the step's start and end (the mean
+      // is the trapezoid rule). The end value alone puts the gyro h/2 ahead of the body, an
+      // attitude error of (change of rate) x h/2 that no longer cancels when the step changes
+      // during a rotation: a flip ending inside the 0.1 s coast window left 0.07 deg, which the
+      // 4 g entry burn turned into a 290 m navigation error (default campaign run 41, session 6).
       const double h_imu = h / substeps;
-      ImuSample sample = imu[ui]->measure(t - h, f_B, w);
+      Vec3& w0 = imu_prev_w_B[ui];
+      if (!w0.allFinite()) w0 = w;
+      const auto w_at = [&](int j) { return (w0 + ((j + 0.5) / substeps) * (w - w0)).eval(); };
+      ImuSample sample = imu[ui]->measure(t - h, f_B, w_at(0));
       for (int j = 1; j < substeps; ++j) {
-        const ImuSample more = imu[ui]->measure(t - h + j * h_imu, f_B, w);
+        const ImuSample more = imu[ui]->measure(t - h + j * h_imu, f_B, w_at(j));
         sample.f_B_mps2 += more.f_B_mps2;
         sample.w_IB_B_radps += more.w_IB_B_radps;
       }
@@ -607,6 +619,7 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
         sample.f_B_mps2 /= substeps;
         sample.w_IB_B_radps /= substeps;
       }
+      w0 = w;
       filter.propagate(sample, h);
       gnss[ui]->observe(t, p, v);
       GnssFix fix;

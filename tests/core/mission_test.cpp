@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -133,6 +134,41 @@ TEST(Mission, StepWindowsStepCoarselyAndChangeTheLandingLittle) {
     const double t_b = b.record(0).event_t_s[static_cast<std::size_t>(e)];
     EXPECT_NEAR(t_a, t_b, tol) << to_string(e);
   }
+}
+
+TEST(Mission, GyroSamplesFollowTheRateWithinAStepSoAStepChangeDuringTheFlipLeavesNoAttitudeError) {
+  // A coarse-step window that opens in the middle of the flip (164-190 s in the nominal flight):
+  // the flip spins up at 0.02 s steps and down at 0.1 s steps. A gyro that saw the end-of-step rate
+  // for the whole step would lead the body by h/2 and keep (change of rate) x (0.1 - 0.02) s / 2,
+  // up to 0.3 deg for the flip's 0.15 rad/s (0.49 deg measured with the end-of-step rate, and the
+  // filter then no longer accepts the GNSS fixes); interpolated over the step, nothing is left
+  // but the IMU's own errors (a navigation-grade gyro: ~0.003 deg over the coast).
+  MissionConfig m = load_mission(source("data/missions/asds.toml"));
+  ASSERT_EQ(m.run.step_windows.size(), 3u);
+  m.run.step_windows[1].from_s = 176.0;
+  MissionOptions options;
+  options.record_trajectory = {true};
+  MissionBatch batch(m, {LaneInputs{}}, options);
+  batch.run();
+  const MissionRecord& r = batch.record(0);
+  ASSERT_LT(event_time(r, MissionEvent::flip_start), 176.0);
+  ASSERT_GT(event_time(r, MissionEvent::flip_end), 176.0);
+  const TrajectoryRecorder* traj = batch.trajectory(0);
+  ASSERT_NE(traj, nullptr);
+  std::size_t i_t = 0, i_att = 0;
+  for (std::size_t c = 0; c < traj->columns().size(); ++c) {
+    if (traj->columns()[c].name == "t_s") i_t = c;
+    if (traj->columns()[c].name == "nav_att_err_deg") i_att = c;
+  }
+  ASSERT_GT(i_att, 0u);
+  double worst_deg = 0.0;
+  const double t_coast_end = event_time(r, MissionEvent::entry_burn_start);
+  for (std::size_t k = 0; k < traj->rows(); ++k) {
+    const double t = traj->column(i_t)[k];
+    if (t > event_time(r, MissionEvent::flip_end) + 5.0 && t < t_coast_end) worst_deg = std::max(worst_deg, traj->column(i_att)[k]);
+  }
+  EXPECT_LT(worst_deg, 0.01) << "attitude error in the coast after the flip";
+  EXPECT_LT(r.nav_error_at_touchdown_m, 1.0);
 }
 
 TEST(Mission, NominalDroneShipFlightRunsEveryPhaseInOrderToTouchdown) {
