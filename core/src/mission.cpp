@@ -1191,7 +1191,10 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
           const double f = clamp((alt - ha[k]) / (ha[k + 1] - ha[k]), 0.0, 1.0);
           const double gamma_ref = asc.gamma_ref_rad[k] + f * (asc.gamma_ref_rad[k + 1] - asc.gamma_ref_rad[k]);
           const double gamma = std::asin(clamp(v_hat.dot(up_E), -1.0, 1.0));
-          const double delta = clamp(asc.gamma_gain * (gamma_ref - gamma), -asc.gamma_max_aoa_rad, asc.gamma_max_aoa_rad);
+          double aoa_max = asc.gamma_max_aoa_rad;
+          if (asc.gamma_qalpha_max_parad > 0.0)
+            aoa_max = std::max(aoa_max, std::min(asc.gamma_qalpha_max_parad / std::max(qbar, 1.0), asc.gamma_max_aoa_low_q_rad));
+          const double delta = clamp(asc.gamma_gain * (gamma_ref - gamma), -aoa_max, aoa_max);
           const Vec3 h_dir = unit_or(horizontal(v_hat), east_E);
           d_E = (h_dir * std::cos(gamma + delta) + up_E * std::sin(gamma + delta)).normalized();
         }

@@ -228,3 +228,33 @@ TEST(MissionDispersions, RejectsAnEngineFailureOfAnEngineTheVehicleLacks) {
 }
 
 }  // namespace
+
+TEST(DefaultCampaign, AFlatAscentIsCaughtByTheLoadBoundedFlightPathHold) {
+  // Run 1995 of the default campaign (seed 20261213): an 11 m/s surface wind leans the pitch-over
+  // early, and the flight-path-angle hold, limited to 3 deg off the velocity, cannot take it back
+  // (gamma 12 deg at 150 s against 24 deg nominal). MECO comes at 47 km and 4 kPa instead of 70 km
+  // and 0.3 kPa, the flip tumbles against the aerodynamic moment until the RCS gas is gone, and the
+  // booster falls to 100 kPa (structural_limit; 8 of 2000 runs). Allowing the hold 90 kPa deg / qbar
+  // (at most 8 deg) low in the ascent keeps the turn on its reference, and the run flies on.
+  const std::string root = TOUCHDOWN_SOURCE_DIR;
+  const touchdown::core::MissionConfig m = touchdown::core::load_mission(root + "/data/missions/asds.toml");
+  ASSERT_GT(m.ascent.gamma_qalpha_max_parad, 0.0);
+  const tc::CampaignSpec spec =
+      tc::load_campaign(root + "/data/campaigns/default.toml", tc::mission_parameter_registry(m));
+  const tc::MissionDispersions d(m, spec, spec.seed);
+  const touchdown::core::LaneInputs in = d.lane_inputs(1995);
+  touchdown::core::MissionConfig unbounded = m;
+  unbounded.ascent.gamma_qalpha_max_parad = 0.0;
+  touchdown::core::MissionBatch with(m, {in}), without(unbounded, {in});
+  with.run();
+  without.run();
+  const auto t_flip_end = [](const touchdown::core::MissionRecord& r) {
+    return r.event_t_s[static_cast<std::size_t>(touchdown::core::MissionEvent::flip_end)];
+  };
+  // The case itself (if the default campaign changes, pick another run that shows it).
+  ASSERT_EQ(without.record(0).outcome, touchdown::core::Outcome::structural_limit) << without.record(0).reason;
+  ASSERT_TRUE(std::isnan(t_flip_end(without.record(0))));
+  EXPECT_FALSE(std::isnan(t_flip_end(with.record(0))));
+  EXPECT_TRUE(with.record(0).touched_down) << touchdown::core::to_string(with.record(0).outcome) << ": "
+                                           << with.record(0).reason;
+}

@@ -75,6 +75,12 @@ struct AscentConfig {
   std::vector<double> gamma_ref_rad;         ///< [rad] flight-path angle above the horizontal
   double gamma_gain = 1.0;                   ///< [rad/rad]
   double gamma_max_aoa_rad = 0.0524;         ///< [rad] 3 deg
+  /// [Pa rad] load bound of the flight-path-angle hold (0: off): the angle off the velocity may grow
+  /// to gamma_qalpha_max_parad / qbar where that exceeds gamma_max_aoa_rad, up to
+  /// gamma_max_aoa_low_q_rad (the structural load goes with qbar x alpha, so low in the ascent,
+  /// where the turn is set, the hold may use more angle than at maximum dynamic pressure).
+  double gamma_qalpha_max_parad = 0.0;
+  double gamma_max_aoa_low_q_rad = 0.1396;   ///< [rad] 8 deg
   /// Cross-track loop (pitch kick and gravity turn): the thrust axis is tilted out of its pitch
   /// plane by -(y' + y / cross_track_position_tau_s) / (cross_track_tau_s a), at most
   /// cross_track_max_rad, with y the distance from the ascent plane (the great circle along the
