@@ -8,7 +8,7 @@
 #   4. fly the two nominal missions (data/missions/asds.toml, rtls.toml) with JSON summaries,
 #      and export CZML replays of the booster descents for the viewer (`touchdown view out/replays`),
 #   5. run the default dispersion campaign (data/campaigns/default.toml) with MAIN_RUNS runs
-#      (default 500: a few minutes on 2 cores, measured 100 s at 5 runs/s; the file's 10 000 is the performance campaign),
+#      (default 500: about 20 s on 2 idle cores at 25 runs/s, session 6; the file's 10 000 is the performance campaign),
 #   6. write its report (summary.json and report.html, docs/report.md),
 #   7. replay its worst runs by miss distance at full rate, checked bit for bit against the
 #      campaign records, as CZML beside the other replays,
