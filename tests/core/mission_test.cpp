@@ -63,9 +63,10 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
   const std::string text = "name = \"bad\"\nvehicle = \"" + vehicle +
                            "\"\n[launch]\nlat_deg = 95.0\nlon_deg = -80.0\n[target]\nlat_deg = 28.0\nlon_deg = -80.0\n"
                            "[ascent]\nqbar_limit_pa = -5.0\nmeco_propellant_kg = 1e4\nbogus_key = 1\ncross_track_max_deg = 12.0\n"
+                           "gamma_qalpha_max_kpa_deg = -90.0\ngamma_max_aoa_low_q_deg = 20.0\n"
                            "[entry_burn]\nengines = [1, 12]\n[descent]\nzem_gain = -1.0\nwind_forecast = \"yes\"\n"
                            "[landing_burn]\nsensed_disturbance = 1\ngravity_turn_height_m = -10.0\nschedule_bounds_divert_only = 0\n"
-                           "steer_percussion_point = \"yes\"\n"
+                           "steer_percussion_point = \"yes\"\nlateral_brake_mps2 = -4.0\nlateral_brake_lag_s = -1.0\nglide_slope_deg = -1.0\n"
                            "[run]\n[[run.step_windows]]\nfrom_s = 200.0\nuntil_s = 100.0\nstep_s = 0.03\n"
                            "[[run.step_windows]]\nfrom_s = 50.0\nuntil_s = 300.0\nstep_s = 0.04\n"
                            "[[run.step_windows]]\nfrom_s = 400.0\n[[failures]]\nengine = 3\n";
@@ -89,6 +90,15 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
     EXPECT_NE(what.find("landing_burn.gravity_turn_height_m"), std::string::npos) << what;
     EXPECT_NE(what.find("landing_burn.schedule_bounds_divert_only"), std::string::npos) << what;
     EXPECT_NE(what.find("landing_burn.steer_percussion_point"), std::string::npos) << what;
+    // Session 6: the ascent's load bound, the landing law's braking budget and the optional cone.
+    EXPECT_NE(what.find("ascent.gamma_qalpha_max_kpa_deg"), std::string::npos) << what;
+    EXPECT_NE(what.find(">= 0 kPa deg (0: off)"), std::string::npos) << what;
+    EXPECT_NE(what.find("ascent.gamma_max_aoa_low_q_deg"), std::string::npos) << what;
+    EXPECT_NE(what.find("in [0, 15] deg"), std::string::npos) << what;
+    EXPECT_NE(what.find("landing_burn.lateral_brake_mps2"), std::string::npos) << what;
+    EXPECT_NE(what.find(">= 0 m/s^2 (0: off)"), std::string::npos) << what;
+    EXPECT_NE(what.find("landing_burn.lateral_brake_lag_s"), std::string::npos) << what;
+    EXPECT_NE(what.find("landing_burn.glide_slope_deg"), std::string::npos) << what;
     // Step windows: a step must fit the GNC period (0.03 s against 0.02 s), a window must end after
     // it starts, windows must not overlap, and every window names all three keys.
     EXPECT_NE(what.find("run.step_windows[0].step_s"), std::string::npos) << what;
