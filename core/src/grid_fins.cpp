@@ -334,13 +334,21 @@ Eigen::Vector3d GridFins::fin_moment(const FinFlow& f, double delta, Eigen::Vect
 
 void GridFins::allocate(const CgArrays& cg, const std::array<const double*, 3>& moment_des_B_nm,
                         const std::array<const double*, 3>& v_air_B_mps, const double* density_kgpm3, const double* mach,
-                        const std::array<double*, 3>& moment_achieved_B_nm, const std::array<const double*, 3>& w_B_radps) {
+                        const std::array<double*, 3>& moment_achieved_B_nm, const std::array<const double*, 3>& w_B_radps,
+                        const std::uint8_t* lane_mask) {
   const int nf = n_fins();
+  const bool want_achieved = moment_achieved_B_nm[0] || moment_achieved_B_nm[1] || moment_achieved_B_nm[2];
   const double dmax = config_.deflection_max_rad;
   std::array<FinFlow, kMaxGridFins> flow;
   std::array<Eigen::Vector3d, kMaxGridFins> b;
   std::array<double, kMaxGridFins> delta{}, u_py{}, u_roll{};
   for (int i = 0; i < n_padded(); ++i) {
+    if (lane_mask && !lane_mask[i]) {
+      for (int k = 0; k < nf; ++k) col(kCommand, k)[i] = 0.0;
+      for (std::size_t a = 0; a < 3; ++a)
+        if (moment_achieved_B_nm[a] != nullptr) moment_achieved_B_nm[a][i] = 0.0;
+      continue;
+    }
     for (int k = 0; k < nf; ++k) {
       const auto uk = static_cast<std::size_t>(k);
       flow[uk] = fin_flow(k, i, cg, v_air_B_mps, density_kgpm3, mach, w_B_radps);
@@ -390,7 +398,7 @@ void GridFins::allocate(const CgArrays& cg, const std::array<const double*, 3>& 
     for (int k = 0; k < nf; ++k) {
       const auto uk = static_cast<std::size_t>(k);
       col(kCommand, k)[i] = delta[uk];
-      achieved += fin_moment(flow[uk], delta[uk], nullptr);
+      if (want_achieved) achieved += fin_moment(flow[uk], delta[uk], nullptr);
     }
     for (std::size_t a = 0; a < 3; ++a)
       if (moment_achieved_B_nm[a] != nullptr) moment_achieved_B_nm[a][i] = achieved(static_cast<int>(a));
@@ -399,7 +407,8 @@ void GridFins::allocate(const CgArrays& cg, const std::array<const double*, 3>& 
 
 void GridFins::control_authority(const CgArrays& cg, const std::array<const double*, 3>& v_air_B_mps,
                                  const double* density_kgpm3, const double* mach, double* max_moment_yz_nm,
-                                 double* max_moment_x_nm, const std::array<const double*, 3>& w_B_radps) const {
+                                 double* max_moment_x_nm, const std::array<const double*, 3>& w_B_radps,
+                                 const std::uint8_t* lane_mask) const {
   TOUCHDOWN_CHECK(max_moment_yz_nm != nullptr);
   const int nf = n_fins();
   const double dmax = config_.deflection_max_rad;
@@ -410,6 +419,11 @@ void GridFins::control_authority(const CgArrays& cg, const std::array<const doub
   std::array<FinFlow, kMaxGridFins> flow;
   std::array<Eigen::Vector3d, kMaxGridFins> b;
   for (int i = 0; i < n_padded(); ++i) {
+    if (lane_mask && !lane_mask[i]) {
+      max_moment_yz_nm[i] = 0.0;
+      if (max_moment_x_nm) max_moment_x_nm[i] = 0.0;
+      continue;
+    }
     Eigen::Matrix3d bbt = Eigen::Matrix3d::Zero();
     for (int k = 0; k < nf; ++k) {
       const auto uk = static_cast<std::size_t>(k);

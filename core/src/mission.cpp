@@ -206,7 +206,7 @@ struct MissionBatch::Impl {
   std::vector<double> dir_x, dir_y, dir_z, roll_err, w_x, w_y, w_z, i_xx, i_yy, i_zz, stiffness, max_yz, max_x;
   std::vector<double> int_y, int_z, mom_x, mom_y, mom_z, err_angle, wn;
   std::vector<double> eng_mx, eng_my, eng_mz, fin_mx, fin_my, fin_mz, p_amb;
-  std::vector<double> ach_x, ach_y, ach_z, fin_auth_yz, fin_auth_x, ff_x, ff_y, ff_z, eng_auth_yz, cone_rad, lateral_cmd;
+  std::vector<double> fin_auth_yz, fin_auth_x, ff_x, ff_y, ff_z, eng_auth_yz, cone_rad, lateral_cmd;
   std::vector<std::uint8_t> use_engines_for_control;
   std::vector<std::uint8_t> fins_take_feedforward;
   std::vector<std::uint8_t> fins_active;  ///< lane steers with its grid fins this GNC step  ///< powered with fins out: fins cancel the body aero moment
@@ -260,6 +260,12 @@ struct MissionBatch::Impl {
   double lift_ref_area_m2 = 0, lift_ref_length_m = 0, lift_mrp_x_m = 0, fin_x_cp_m = 0;
   // Dry-mass dispersion: a point mass at this body x (the structure's CG).
   double dry_cg_x_m = 15.0;
+  // The ignition predictor as the trigger uses it: the descent only asks whether the nominal
+  // ignition point is at most ignition_lead_s away, so the coast search stops one coast step past
+  // the lead instead of at horizon_s (30 s: up to 60 steps per lane per GNC step). Every decision
+  // is the same bit for bit: a crossing at t <= lead lies in the first ceil(lead / step) steps,
+  // and one found later or not at all both mean "not yet" (tests/core/landing_guidance_test.cpp).
+  gnc::IgnitionPredictorConfig ignition_trigger;
 
   Impl(const MissionConfig& mission, std::vector<LaneInputs> lanes, MissionOptions opts);
   void set_mass_properties();
@@ -285,6 +291,9 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   n = static_cast<int>(in.size());
   TOUCHDOWN_CHECK(n >= 1, n);
   np = padded_lane_count(n);
+  ignition_trigger = m.landing_burn.predictor;
+  ignition_trigger.horizon_s =
+      std::min(ignition_trigger.horizon_s, m.landing_burn.ignition_lead_s + ignition_trigger.coast_step_s);
   const VehicleConfig& v = m.vehicle();
   if (!v.has_engines || !v.has_mass_model || !v.has_rcs || !v.aero_table)
     throw InputError(m.source_file + ": vehicle '" + v.name +
@@ -391,7 +400,7 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   failures.resize(unp);
   for (auto* a : {&dir_x, &dir_y, &dir_z, &roll_err, &w_x, &w_y, &w_z, &i_xx, &i_yy, &i_zz, &stiffness, &max_yz, &max_x,
                   &int_y, &int_z, &mom_x, &mom_y, &mom_z, &err_angle, &wn, &eng_mx, &eng_my, &eng_mz, &fin_mx, &fin_my,
-                  &fin_mz, &p_amb, &ach_x, &ach_y, &ach_z, &fin_auth_yz, &fin_auth_x, &ff_x, &ff_y, &ff_z, &eng_auth_yz, &cone_rad, &lateral_cmd})
+                  &fin_mz, &p_amb, &fin_auth_yz, &fin_auth_x, &ff_x, &ff_y, &ff_z, &eng_auth_yz, &cone_rad, &lateral_cmd})
     a->assign(unp, 0.0);
   use_engines_for_control.assign(unp, 1);
   fins_take_feedforward.assign(unp, 0);
@@ -928,7 +937,8 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
   // on when another lane started to need the fins.
   const bool authority_due = std::llround(t / h_gnc) % std::max(1L, std::lround(0.1 / h_gnc)) == 0;
   if (any_fins && authority_due) {
-    fins->control_authority(cg, v_air, dyn->density_kgpm3(), dyn->mach(), fin_auth_yz.data(), fin_auth_x.data(), w_B);
+    fins->control_authority(cg, v_air, dyn->density_kgpm3(), dyn->mach(), fin_auth_yz.data(), fin_auth_x.data(), w_B,
+                            fins_active.data());
   }
   for (int i = 0; i < np; ++i) {
     const std::size_t ui = static_cast<std::size_t>(i);
@@ -978,10 +988,10 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
     }
   }
   engines->allocate_gimbals(cg, {eng_mx.data(), eng_my.data(), eng_mz.data()}, p_amb.data(),
-                            {ach_x.data(), ach_y.data(), ach_z.data()});
+                            {nullptr, nullptr, nullptr});
   if (fins && any_fins)
     fins->allocate(cg, {fin_mx.data(), fin_my.data(), fin_mz.data()}, v_air, dyn->density_kgpm3(), dyn->mach(),
-                   {ach_x.data(), ach_y.data(), ach_z.data()}, w_B);
+                   {nullptr, nullptr, nullptr}, w_B, fins_active.data());
   if (fins) {
     for (int i = 0; i < np; ++i)
       if (!fins_active[static_cast<std::size_t>(i)])
@@ -1454,7 +1464,7 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       if (height_m < kHandover_m) {
         // Landing-burn ignition.
         const gnc::IgnitionPrediction ig =
-            gnc::predict_ignition_one(lb.predictor, p_PBcm_G, v_G, mass_kg, thrust_max, flow_max);
+            gnc::predict_ignition_one(ignition_trigger, p_PBcm_G, v_G, mass_kg, thrust_max, flow_max);
         const bool ignite = (ig.flags & gnc::ignition_flag::kIgniteNow) != 0 ||
                             (std::isfinite(ig.time_to_ignition_s) && ig.time_to_ignition_s <= lb.ignition_lead_s);
         if (ignite && (ig.flags & gnc::ignition_flag::kNotDescending) == 0) {

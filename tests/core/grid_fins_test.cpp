@@ -351,6 +351,44 @@ TEST(GridFinAllocation, AuthorityIsTheSaturatedPitchMomentAndZeroWhenStowed) {
   EXPECT_EQ(b[0], 0.0);
 }
 
+TEST(GridFinAllocation, LaneMaskSkipsLanesWithoutChangingTheOthers) {
+  // The GNC passes the lanes that steer with their fins: masked lanes get zero commands, achieved
+  // moments and authority; the others are the unmasked call's bits (lanes are independent), with
+  // or without achieved-moment outputs.
+  Scenario s;
+  const int np = s.fins.n_padded();
+  std::vector<std::uint8_t> mask(static_cast<std::size_t>(np), 0);
+  for (int i = 0; i < np; i += 2) mask[static_cast<std::size_t>(i)] = 1;
+  const Eigen::Vector3d wanted(0.1 * s.x[0], 0.3 * s.yz[0], -0.2 * s.yz[0]);
+  s.allocate(wanted);
+  const std::vector<double> full = s.commands(0);
+  const Eigen::Vector3d full_achieved = s.achieved(0);
+  std::vector<double> yz(mask.size(), -1.0), x(mask.size(), -1.0);
+  s.fins.control_authority(s.flow.cg(), s.flow.v(), s.flow.rho.data(), s.flow.mach.data(), yz.data(), x.data(),
+                           {nullptr, nullptr, nullptr}, mask.data());
+  std::fill(s.ax.begin(), s.ax.end(), -1.0);
+  s.fins.allocate(s.flow.cg(), {s.mx.data(), s.my.data(), s.mz.data()}, s.flow.v(), s.flow.rho.data(),
+                  s.flow.mach.data(), {s.ax.data(), s.ay.data(), s.az.data()}, {nullptr, nullptr, nullptr}, mask.data());
+  for (int i = 0; i < np; ++i) {
+    const auto ui = static_cast<std::size_t>(i);
+    if (mask[ui]) {
+      EXPECT_EQ(s.commands(i), full) << i;
+      EXPECT_EQ(s.achieved(i), full_achieved) << i;
+      EXPECT_EQ(yz[ui], s.yz[0]) << i;
+      EXPECT_EQ(x[ui], s.x[0]) << i;
+    } else {
+      EXPECT_EQ(s.commands(i), std::vector<double>(4, 0.0)) << i;
+      EXPECT_EQ(s.achieved(i), Eigen::Vector3d::Zero()) << i;
+      EXPECT_EQ(yz[ui], 0.0) << i;
+      EXPECT_EQ(x[ui], 0.0) << i;
+    }
+  }
+  // Without achieved-moment outputs (what the mission passes): the same commands.
+  s.fins.allocate(s.flow.cg(), {s.mx.data(), s.my.data(), s.mz.data()}, s.flow.v(), s.flow.rho.data(),
+                  s.flow.mach.data(), {nullptr, nullptr, nullptr});
+  for (int i = 0; i < np; ++i) EXPECT_EQ(s.commands(i), full) << i;
+}
+
 TEST(GridFins, LanesAreIndependent) {
   GridFins fins(default_config(), 3);
   const std::vector<double> d0 = {1 * kDeg, 2 * kDeg, 3 * kDeg, 4 * kDeg}, d2 = {-5 * kDeg, 0, 5 * kDeg, 0};

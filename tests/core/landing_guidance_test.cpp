@@ -701,6 +701,39 @@ TEST(IgnitionPredictor, PredictedIgnitionPointIsWhereThrottleReachesNominal) {
   EXPECT_NEAR(vv.z(), pr.speed_ignition_mps, 1.0);
 }
 
+TEST(IgnitionPredictor, AHorizonOneStepPastTheLeadGivesTheSameTrigger) {
+  // The mission's trigger (core/src/mission.cpp, ignition_trigger) searches only lead + one coast
+  // step ahead instead of horizon_s. Over a grid of descent states, for several leads: the same
+  // throttle_now and kIgniteNow bits, the same answer to "time to ignition <= lead", and where it
+  // is yes, the same time to ignition bit for bit.
+  IgnitionPredictorConfig full;
+  full.drag_area_m2 = kDragArea_m2;
+  int yes = 0, no = 0;
+  for (const double lead : {0.0, 0.6, 1.0, 2.3}) {
+    IgnitionPredictorConfig capped = full;
+    capped.horizon_s = lead + full.coast_step_s;
+    for (double h = 300.0; h <= 9000.0; h *= 1.07) {
+      for (const double s : {60.0, 120.0, 180.0, 250.0, 320.0}) {
+        const Eigen::Vector3d p(40.0, -25.0, -h), v(6.0, -4.0, s);
+        const IgnitionPrediction a = predict_ignition_one(full, p, v, 28e3, kThrustSeaLevel_n, kMassFlowMax_kgps);
+        const IgnitionPrediction b = predict_ignition_one(capped, p, v, 28e3, kThrustSeaLevel_n, kMassFlowMax_kgps);
+        EXPECT_EQ(a.throttle_now, b.throttle_now) << h << " " << s;
+        EXPECT_EQ(a.flags & ignition_flag::kIgniteNow, b.flags & ignition_flag::kIgniteNow) << h << " " << s;
+        const bool due_a = std::isfinite(a.time_to_ignition_s) && a.time_to_ignition_s <= lead;
+        const bool due_b = std::isfinite(b.time_to_ignition_s) && b.time_to_ignition_s <= lead;
+        EXPECT_EQ(due_a, due_b) << "lead " << lead << ", h " << h << ", s " << s;
+        if (due_a) {
+          EXPECT_EQ(a.time_to_ignition_s, b.time_to_ignition_s) << h << " " << s;
+        }
+        (due_a ? yes : no) += 1;
+      }
+    }
+  }
+  // The grid has states on both sides of every lead (otherwise the test would prove nothing).
+  EXPECT_GT(yes, 20);
+  EXPECT_GT(no, 20);
+}
+
 TEST(IgnitionPredictor, FlagsLateInfeasibleAndNotDescending) {
   IgnitionPredictorConfig cfg;
   const double m = 30e3;

@@ -160,11 +160,15 @@ class GridFins {
   /// scaled to fit +-deflection_max, then as much roll as the remaining travel allows; three
   /// iterations. Writes the moment the table model predicts at the commanded deflections (with the
   /// current deployed fraction) to `moment_achieved_B_nm` where its pointers are non-null. Lanes
-  /// without authority (stowed, no dynamic pressure) get zero commands.
+  /// without authority (stowed, no dynamic pressure) get zero commands. With `lane_mask` (per lane,
+  /// n_padded()), only lanes with a non-zero entry are allocated; the others get zero commands and
+  /// achieved moments (the GNC masks the lanes that do not steer with their fins: each lane's
+  /// result depends only on its own inputs, so masking never changes another lane's bits).
   void allocate(const CgArrays& cg, const std::array<const double*, 3>& moment_des_B_nm,
                 const std::array<const double*, 3>& v_air_B_mps, const double* density_kgpm3, const double* mach,
                 const std::array<double*, 3>& moment_achieved_B_nm,
-                const std::array<const double*, 3>& w_B_radps = {nullptr, nullptr, nullptr});
+                const std::array<const double*, 3>& w_B_radps = {nullptr, nullptr, nullptr},
+                const std::uint8_t* lane_mask = nullptr);
 
   /// Per lane (n_padded()): the pitch/yaw moment [N m] the fins can give in every direction of the
   /// y_B-z_B plane at the current flight condition and deployed fraction, for the attitude
@@ -172,11 +176,13 @@ class GridFins {
   /// direction at its saturated minimum-norm pattern (half the difference of the table-model
   /// moments at the pattern and its negative). For the X layout this is the diagonal capacity,
   /// 1/sqrt(2) of the pure pitch (or yaw) capacity. The same for roll into `max_moment_x_nm`
-  /// (may be null). Zero without authority.
+  /// (may be null). Zero without authority, and for lanes whose `lane_mask` entry is zero (as in
+  /// allocate).
   void control_authority(const CgArrays& cg, const std::array<const double*, 3>& v_air_B_mps,
                          const double* density_kgpm3, const double* mach, double* max_moment_yz_nm,
                          double* max_moment_x_nm,
-                         const std::array<const double*, 3>& w_B_radps = {nullptr, nullptr, nullptr}) const;
+                         const std::array<const double*, 3>& w_B_radps = {nullptr, nullptr, nullptr},
+                         const std::uint8_t* lane_mask = nullptr) const;
 
  private:
   enum Field : int { kCommand, kDeflection, kNumFields };
