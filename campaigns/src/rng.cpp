@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "common/error.h"
 
@@ -35,11 +36,17 @@ namespace {
 // Horner evaluation c[0] + c[1] x + ... with explicit fused multiply-adds: std::fma is correctly
 // rounded by IEEE 754, so the result does not depend on whether the compiler would have
 // contracted a * b + c (it does with -march=native on FMA hardware, not on older targets).
-template <std::size_t N>
-double horner(const std::array<double, N>& c, double x) {
+// Unrolled at compile time (straight-line code, so the batch loop below vectorises); the same
+// operations in the same order as the loop acc = fma(acc, x, c[i]) for i = N - 2 .. 0.
+template <std::size_t N, std::size_t... I>
+inline double horner_unrolled(const std::array<double, N>& c, double x, std::index_sequence<I...>) {
   double acc = c[N - 1];
-  for (std::size_t i = N - 1; i-- > 0;) acc = std::fma(acc, x, c[i]);
+  ((acc = std::fma(acc, x, c[N - 2 - I])), ...);
   return acc;
+}
+template <std::size_t N>
+inline double horner(const std::array<double, N>& c, double x) {
+  return horner_unrolled(c, x, std::make_index_sequence<N - 1>{});
 }
 
 // Wichura, M. J. (1988) Algorithm AS 241: The percentage points of the normal distribution.
@@ -82,6 +89,22 @@ double standard_normal_quantile(double p) {
   const double value = r <= 5.0 ? horner(kC, r - 1.6) / horner(kD, r - 1.6)   // min(p, 1-p) >= exp(-25)
                                 : horner(kE, r - 5.0) / horner(kF, r - 5.0);  // far tails
   return q < 0.0 ? -value : value;
+}
+
+void standard_normal_quantiles(const double* p, double* z, int n) {
+  TOUCHDOWN_CHECK(n >= 0 && n <= kMaxQuantileBatch, n);
+  // Central branch for a whole padded batch (a fixed trip count, so it vectorises at full width;
+  // padding and any NaN or out-of-range p only make values that are not used or that the tail
+  // pass replaces), the same operations as standard_normal_quantile.
+  double pp[kMaxQuantileBatch], zz[kMaxQuantileBatch];
+  for (int i = 0; i < kMaxQuantileBatch; ++i) pp[i] = i < n ? p[i] : 0.5;
+#pragma omp simd
+  for (int i = 0; i < kMaxQuantileBatch; ++i) {
+    const double q = pp[i] - 0.5;
+    const double r = std::fma(-q, q, 0.180625);
+    zz[i] = q * horner(kA, r) / horner(kB, r);
+  }
+  for (int i = 0; i < n; ++i) z[i] = std::fabs(p[i] - 0.5) <= 0.425 ? zz[i] : standard_normal_quantile(p[i]);
 }
 
 }  // namespace touchdown::campaigns

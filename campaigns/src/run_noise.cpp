@@ -2,6 +2,7 @@
 
 #include <Random123/philox.h>
 
+#include <algorithm>
 #include <array>
 
 #include "campaigns/rng.h"
@@ -32,17 +33,42 @@ std::array<std::uint64_t, 4> RunNormalSource::block(std::uint64_t stream, std::u
 
 void RunNormalSource::standard_normals(std::uint64_t /*lane*/, std::uint64_t stream, std::uint64_t counter0, int n,
                                        double* out) const {
-  // One Philox block per three consecutive counters, computed once; no memo look-up.
+  // One Philox block per three consecutive counters, computed once; no memo look-up. Inverse CDFs
+  // in batches (standard_normal_quantiles: the same bits as one at a time).
   std::uint64_t counter = counter0;
   std::uint64_t b = counter / 3;
   std::array<std::uint64_t, 4> words = block(stream, b);
-  for (int i = 0; i < n; ++i, ++counter) {
-    if (counter / 3 != b) {
-      b = counter / 3;
-      words = block(stream, b);
+  double u[kMaxQuantileBatch];
+  for (int done = 0; done < n;) {
+    const int m = std::min(n - done, kMaxQuantileBatch);
+    for (int i = 0; i < m; ++i, ++counter) {
+      if (counter / 3 != b) {
+        b = counter / 3;
+        words = block(stream, b);
+      }
+      u[i] = u01_open_53(words[counter - 3 * b]);
     }
-    out[i] = standard_normal_quantile(u01_open_53(words[counter - 3 * b]));
+    standard_normal_quantiles(u, out + done, m);
+    done += m;
   }
+}
+
+void RunNormalSource::standard_normal_triads(std::uint64_t lane, int n_triads, const std::uint64_t* streams,
+                                             const std::uint64_t* counter0, double* out) const {
+  constexpr int kMaxTriads = kMaxQuantileBatch / 3;
+  bool aligned = n_triads <= kMaxTriads;
+  for (int j = 0; j < n_triads && aligned; ++j) aligned = counter0[j] % 3 == 0;
+  if (!aligned) {
+    NormalSource::standard_normal_triads(lane, n_triads, streams, counter0, out);
+    return;
+  }
+  // Independent blocks back to back (their multiply chains overlap), then one quantile batch.
+  double u[kMaxQuantileBatch];
+  for (int j = 0; j < n_triads; ++j) {
+    const std::array<std::uint64_t, 4> w = block(streams[j], counter0[j] / 3);
+    for (int a = 0; a < 3; ++a) u[3 * j + a] = u01_open_53(w[static_cast<std::size_t>(a)]);
+  }
+  standard_normal_quantiles(u, out, 3 * n_triads);
 }
 
 double RunNormalSource::standard_normal(std::uint64_t /*lane*/, std::uint64_t stream, std::uint64_t counter) const {

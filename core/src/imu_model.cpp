@@ -180,11 +180,15 @@ ImuSample ImuModel::measure(double t_s, const Vec3& f_B_mps2, const Vec3& w_IB_B
                    gyro_bias_gm_radps_;
   const std::uint64_t c_white = 3 * k_;
   const std::uint64_t c_gm = 3 * (k_ + 1);  // GM draw index 0 is the initial state
-  double n_wg[3], n_wa[3], n_gg[3], n_ga[3];  // one triad per stream
-  noise_->standard_normals(lane_, stream_base_ + 0, c_white, 3, n_wg);
-  noise_->standard_normals(lane_, stream_base_ + 1, c_white, 3, n_wa);
-  noise_->standard_normals(lane_, stream_base_ + 2, c_gm, 3, n_gg);
-  noise_->standard_normals(lane_, stream_base_ + 3, c_gm, 3, n_ga);
+  // One triad per stream, all four in one call: gyro white, accel white, gyro GM, accel GM.
+  const std::uint64_t streams[4] = {stream_base_ + 0, stream_base_ + 1, stream_base_ + 2, stream_base_ + 3};
+  const std::uint64_t counters[4] = {c_white, c_white, c_gm, c_gm};
+  double n12[12];
+  noise_->standard_normal_triads(lane_, 4, streams, counters, n12);
+  const double* n_wg = n12;
+  const double* n_wa = n12 + 3;
+  const double* n_gg = n12 + 6;
+  const double* n_ga = n12 + 9;
   for (int i = 0; i < 3; ++i) {
     s.w_IB_B_radps(i) += gyro_white_radps_ * n_wg[i];
     s.f_B_mps2(i) += accel_white_mps2_ * n_wa[i];

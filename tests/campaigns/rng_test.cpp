@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <vector>
 
@@ -182,6 +183,33 @@ TEST(StandardNormalQuantile, MatchesTabulatedValuesAndInvertsTheCdf) {
   for (const double p : {1e-300, 1e-100, 1e-20, 1e-12, 1e-6, 0.01, 0.07, 0.2, 0.5, 0.8, 0.93, 0.99, 1 - 1e-9}) {
     const double z = standard_normal_quantile(p);
     EXPECT_NEAR(standard_normal_cdf(z), p, kRoundTripRelTol * std::min(p, 1 - p) + 1e-300) << "p = " << p;
+  }
+}
+
+TEST(StandardNormalQuantile, BatchIsBitForBitTheScalarFunction) {
+  // The vectorised batch against the scalar function: every branch (central, intermediate tail,
+  // far tail on both sides), the branch boundaries 0.075 / 0.925 and their neighbours, the special
+  // values (0, 1, NaN, outside [0, 1]) and every batch length, in every position of the batch.
+  std::vector<double> p = {0.5, 0.075, 0.925, std::nextafter(0.075, 0.0), std::nextafter(0.925, 1.0), 1e-300, 1e-20,
+                           0.01, 0.3, 0.7, 0.99, 1 - 1e-12, 0.0, 1.0, NAN, -0.1, 1.5, 0x1.0p-54, 1 - 0x1.0p-53};
+  const RunRandom rng(3, 5, stream_id("quantile batch"));
+  for (std::uint64_t c = 0; c < 2000; ++c) p.push_back(rng.uniform(c));
+  for (int n = 0; n <= touchdown::campaigns::kMaxQuantileBatch; ++n) {
+    for (std::size_t start = 0; start + static_cast<std::size_t>(n) <= p.size(); start += 7) {
+      double z[touchdown::campaigns::kMaxQuantileBatch + 1];
+      z[n] = -99.0;
+      touchdown::campaigns::standard_normal_quantiles(p.data() + start, z, n);
+      for (int i = 0; i < n; ++i) {
+        const double want = standard_normal_quantile(p[start + static_cast<std::size_t>(i)]);
+        if (std::isnan(want)) {
+          EXPECT_TRUE(std::isnan(z[i])) << p[start + static_cast<std::size_t>(i)];
+        } else {
+          EXPECT_EQ(std::bit_cast<std::uint64_t>(z[i]), std::bit_cast<std::uint64_t>(want))
+              << "p = " << p[start + static_cast<std::size_t>(i)] << ", n = " << n;
+        }
+      }
+      EXPECT_EQ(z[n], -99.0) << "wrote past n";
+    }
   }
 }
 

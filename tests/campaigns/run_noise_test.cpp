@@ -63,6 +63,28 @@ TEST(RunNormalSource, BatchDrawsEqualSingleDrawsAtEveryOffsetAndLength) {
   }
 }
 
+TEST(RunNormalSource, TriadBatchesEqualTriadByTriadDraws) {
+  // standard_normal_triads() (the IMU's four triads per sample) against standard_normals() per
+  // triad: block-aligned counters (the vectorised path, 1 .. 5 triads) and unaligned ones (the
+  // fallback), distinct streams and counters per triad, nothing written past 3 n.
+  const RunNormalSource noise(20261213, 1995);
+  const std::uint64_t streams[5] = {100, 101, 102, 103, 200};
+  for (const std::uint64_t base : {0ULL, 3ULL, 30000ULL, 1ULL, 4ULL}) {
+    const std::uint64_t counters[5] = {base, base + 3, base + 6, base, base + 300};
+    for (int n = 1; n <= 5; ++n) {
+      std::vector<double> batch(static_cast<std::size_t>(3 * n) + 1, -99.0);
+      noise.standard_normal_triads(3, n, streams, counters, batch.data());
+      for (int j = 0; j < n; ++j) {
+        double one[3];
+        noise.standard_normals(3, streams[j], counters[j], 3, one);
+        for (int a = 0; a < 3; ++a)
+          EXPECT_EQ(batch[static_cast<std::size_t>(3 * j + a)], one[a]) << base << " " << n << " " << j << " " << a;
+      }
+      EXPECT_EQ(batch[static_cast<std::size_t>(3 * n)], -99.0) << "wrote past 3 n";
+    }
+  }
+}
+
 TEST(RunNormalSource, DependsOnTheRunNotOnTheLaneArgument) {
   const RunNormalSource a(5, 17);
   EXPECT_EQ(a.standard_normal(0, 100, 9), a.standard_normal(255, 100, 9));

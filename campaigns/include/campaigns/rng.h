@@ -60,6 +60,13 @@ constexpr double u01_open_53(std::uint64_t word) {
 /// libm log. Returns -inf for p = 0, +inf for p = 1, NaN for p outside [0, 1] or NaN.
 double standard_normal_quantile(double p);
 
+/// z[i] = standard_normal_quantile(p[i]) for i < n, bit for bit, for arrays: the central branch
+/// (|p - 0.5| <= 0.425, 85 % of draws) for all elements in one vectorised loop (the same fused
+/// multiply-adds and division as the scalar function), then the scalar function for the others.
+/// n <= kMaxQuantileBatch.
+inline constexpr int kMaxQuantileBatch = 16;
+void standard_normal_quantiles(const double* p, double* z, int n);
+
 /// Standard normal CDF Phi(x) = erfc(-x / sqrt(2)) / 2 (std::erfc; accurate in both tails
 /// because erfc keeps relative precision for small results).
 double standard_normal_cdf(double x);

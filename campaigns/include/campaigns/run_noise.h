@@ -40,6 +40,11 @@ class RunNormalSource final : public core::NormalSource {
   /// block per triad, no memo; what the sensor models call.
   void standard_normals(std::uint64_t lane, std::uint64_t stream, std::uint64_t counter0, int n,
                         double* out) const override;
+  /// Triads (as NormalSource): block-aligned triads (counter0 a multiple of 3, as the sensor
+  /// models draw them) have their blocks computed back to back and their inverse CDFs in one
+  /// vectorised batch (standard_normal_quantiles); the same values as standard_normals().
+  void standard_normal_triads(std::uint64_t lane, int n_triads, const std::uint64_t* streams,
+                              const std::uint64_t* counter0, double* out) const override;
 
   std::uint64_t master_seed() const { return master_seed_; }
   std::uint64_t i_run() const { return i_run_; }

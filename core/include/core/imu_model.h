@@ -56,6 +56,14 @@ class NormalSource {
                                 double* out) const {
     for (int i = 0; i < n; ++i) out[i] = standard_normal(lane, stream, counter0 + static_cast<std::uint64_t>(i));
   }
+  /// Several triads in one call: triad j is counters counter0[j] .. counter0[j] + 2 of stream
+  /// streams[j], written to out[3 j .. 3 j + 2]; exactly the values of standard_normals() (the
+  /// default calls it per triad). The IMU asks for its four triads of a sample at once, so that a
+  /// source can compute their blocks and inverse CDFs together.
+  virtual void standard_normal_triads(std::uint64_t lane, int n_triads, const std::uint64_t* streams,
+                                      const std::uint64_t* counter0, double* out) const {
+    for (int j = 0; j < n_triads; ++j) standard_normals(lane, streams[j], counter0[j], 3, out + 3 * j);
+  }
 };
 
 /// Simple deterministic NormalSource for tests and single flights: SplitMix64 finaliser (Steele, Lea &
