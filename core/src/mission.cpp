@@ -202,6 +202,7 @@ struct MissionBatch::Impl {
   std::vector<double> boostback_cut_t;    ///< [s] planned boostback cutoff (last solve)
   std::vector<std::size_t> next_failure;
   std::vector<std::vector<EngineFailure>> failures;
+  std::vector<std::vector<int>> entry_engines;  ///< per lane: the entry burn's engines (failed ones replaced)
   // Control arrays (size np).
   std::vector<double> dir_x, dir_y, dir_z, roll_err, w_x, w_y, w_z, i_xx, i_yy, i_zz, stiffness, max_yz, max_x;
   std::vector<double> int_y, int_z, mom_x, mom_y, mom_z, err_angle, wn;
@@ -278,6 +279,12 @@ struct MissionBatch::Impl {
   void finish(int i, double t, Outcome outcome, const std::string& reason);
   void event(int i, MissionEvent e, double t, const std::string& note = "");
   void record_row(int i, double t);
+  /// The entry burn's engines for lane i after its failures: the configured set, where a failed
+  /// engine of an opposite pair (outer engines symmetric about the axis) takes its partner out too
+  /// and the working opposite pair nearest in azimuth outside the set comes in, so that the burn
+  /// keeps its thrust and stays balanced; a failed engine without a partner (the centre) is
+  /// dropped.
+  std::vector<int> entry_engines_after_failures(int i) const;
   /// Point-mass prediction to the altitude `stop_alt_m` (ellipsoid): position and time.
   /// With `with_landing_burn`, the landing burn is flown too (lit when stopping at the throttle
   /// planned by the ignition predictor needs all of it; thrust against the velocity, a gravity-turn
@@ -398,6 +405,7 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   boostback_cut_t.assign(unp, std::numeric_limits<double>::infinity());
   next_failure.assign(unp, 0);
   failures.resize(unp);
+  entry_engines.assign(unp, m.entry_burn.engines);
   for (auto* a : {&dir_x, &dir_y, &dir_z, &roll_err, &w_x, &w_y, &w_z, &i_xx, &i_yy, &i_zz, &stiffness, &max_yz, &max_x,
                   &int_y, &int_z, &mom_x, &mom_y, &mom_z, &err_angle, &wn, &eng_mx, &eng_my, &eng_mz, &fin_mx, &fin_my,
                   &fin_mz, &p_amb, &fin_auth_yz, &fin_auth_x, &ff_x, &ff_y, &ff_z, &eng_auth_yz, &cone_rad, &lateral_cmd})
@@ -637,6 +645,48 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
   }
 }
 
+std::vector<int> MissionBatch::Impl::entry_engines_after_failures(int i) const {
+  const std::vector<Vec3>& pos = m.vehicle().engines.p_BoGimbal_B_m;
+  auto failed = [&](int e) { return engines->failed(e)[i] > 0.5; };
+  auto lateral = [&](int e) { return Eigen::Vector2d(pos[static_cast<std::size_t>(e)].y(), pos[static_cast<std::size_t>(e)].z()); };
+  // Opposite engine of e: the one at -lateral(e) (within 1 cm), none for the centre.
+  auto opposite = [&](int e) {
+    const Eigen::Vector2d r = lateral(e);
+    if (r.norm() < 0.01) return -1;
+    for (int k = 0; k < n_engines; ++k)
+      if (k != e && (lateral(k) + r).norm() < 0.01) return k;
+    return -1;
+  };
+  std::vector<int> set = m.entry_burn.engines;
+  auto in_set = [&](int e) { return std::find(set.begin(), set.end(), e) != set.end(); };
+  for (std::size_t j = 0; j < set.size(); ++j) {
+    const int e = set[j];
+    if (!failed(e)) continue;
+    const int partner = opposite(e);
+    set.erase(set.begin() + static_cast<std::ptrdiff_t>(j));
+    --j;
+    if (partner < 0 || !in_set(partner)) continue;
+    // The working opposite pair outside the set nearest in azimuth to the failed engine.
+    int best = -1;
+    double best_cos = -2.0;
+    for (int k = 0; k < n_engines; ++k) {
+      const int o = opposite(k);
+      if (o < 0 || in_set(k) || in_set(o) || failed(k) || failed(o) || k == e || o == e) continue;
+      const double c = lateral(k).normalized().dot(lateral(e).normalized());
+      if (c > best_cos) {
+        best_cos = c;
+        best = k;
+      }
+    }
+    if (best >= 0) {
+      set[static_cast<std::size_t>(std::find(set.begin(), set.end(), partner) - set.begin())] = best;
+      set.push_back(opposite(best));
+    }
+  }
+  std::sort(set.begin(), set.end());
+  return set;
+}
+
 bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_entry_burn, Vec3& impact_E,
                                         double& tof_s, double stop_alt_m, bool with_landing_burn,
                                         double lit_throttle) const {
@@ -645,7 +695,14 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
   // engines) between its start altitude and end speed. Fixed-step midpoint rule.
   const double h_coast = m.descent.predictor_step_s;
   const EngineConfig& ec = m.vehicle().engines.engine;
-  const int n_entry = static_cast<int>(m.entry_burn.engines.size());
+  // The lane's entry-burn engines (an engine failure may have changed them) and the propellant the
+  // burn may use before its reserve cut (min_propellant_kg): an engine-out ascent burns longer and
+  // leaves less, and a prediction that flew the whole burn anyway put MECO late and the landing
+  // kilometres long (2000 runs, session 7: every engine-out run missed).
+  const int n_entry = static_cast<int>(entry_engines[static_cast<std::size_t>(i)].size());
+  const double entry_budget_kg =
+      std::max(0.0, mass->lox_kg()[i] + mass->rp1_kg()[i] - m.entry_burn.min_propellant_kg);
+  double entry_burned_kg = 0.0;
   const double entry_thrust = n_entry * m.entry_burn.throttle * ec.mass_flow_max_kgps * ec.exhaust_velocity_mps;
   const double entry_flow = n_entry * m.entry_burn.throttle * ec.mass_flow_max_kgps;
   const double stop_alt = stop_alt_m;
@@ -712,13 +769,15 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
     bool burn = false;
     if (!burning_done && sink > 0 && alt0 < m.entry_burn.start_altitude_m + 1e-6) {
       const double speed0 = s.v_E_mps.norm();
-      burn = speed0 > m.entry_burn.end_speed_mps + 0.05 && burn_t < m.entry_burn.max_duration_s - 1e-6;
+      burn = speed0 > m.entry_burn.end_speed_mps + 0.05 && burn_t < m.entry_burn.max_duration_s - 1e-6 &&
+             entry_burned_kg < entry_budget_kg - 1e-6 && n_entry > 0;
       if (!burn) {
         burning_done = true;
       } else {
         const double decel = entry_thrust / s.mass_kg - a0.dot(s.v_E_mps / speed0);
         if (decel > 0) hs = std::min(hs, std::max((speed0 - m.entry_burn.end_speed_mps) / decel, 0.01));
         hs = std::min(hs, m.entry_burn.max_duration_s - burn_t);
+        hs = std::min(hs, (entry_budget_kg - entry_burned_kg) / entry_flow);
       }
     } else if (!burning_done && sink > 0) {
       hs = std::min(hs, std::max((alt0 - m.entry_burn.start_altitude_m) / sink, 0.0) + 1e-3);
@@ -736,7 +795,10 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
     const Vec3 v_next = s.v_E_mps + h * a_mid;
     double sl, cl, so, co, alt_next;
     fast_geodetic(ellipsoid, p_next.x(), p_next.y(), p_next.z(), sl, cl, so, co, alt_next);
-    if (burn) burn_t += h;
+    if (burn) {
+      burn_t += h;
+      entry_burned_kg += h * entry_flow;
+    }
     if (alt_next <= stop_alt) {
       const double f = (alt0 - stop_alt) / std::max(alt0 - alt_next, 1e-9);
       impact_E = s.p_E_m + f * (p_next - s.p_E_m);
@@ -1116,7 +1178,14 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
   while (next_failure[ui] < failures[ui].size() && failures[ui][next_failure[ui]].t_s <= t) {
     const int e = failures[ui][next_failure[ui]].engine;
     engines->set_failed(i, e, true);
-    event(i, MissionEvent::engine_failure, t, "engine " + std::to_string(e + 1));
+    const std::vector<int> before = entry_engines[ui];
+    entry_engines[ui] = entry_engines_after_failures(i);
+    std::string note = "engine " + std::to_string(e + 1);
+    if (entry_engines[ui] != before) {
+      note += "; entry burn on engines";
+      for (int k : entry_engines[ui]) note += " " + std::to_string(k + 1);
+    }
+    event(i, MissionEvent::engine_failure, t, note);
     ++next_failure[ui];
   }
   if (mass->depleted()[i] > 0.5 && !out_of_propellant[ui]) {
@@ -1400,7 +1469,7 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       break;
     }
     case MissionPhase::entry_burn: {
-      set_engines(m.entry_burn.engines, m.entry_burn.throttle);
+      set_engines(entry_engines[ui], m.entry_burn.throttle);
       update_prediction(true, 1.0);
       const Vec3 miss = horizontal(p_target_E - predicted_impact_E[ui]);
       const double range = std::max(horizontal(predicted_impact_E[ui] - p).norm(), 5000.0);
@@ -1414,7 +1483,7 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       // half a GNC period on average for the cut to land on the GNC grid (12 m/s for three engines:
       // at this speed ~150 m at the ground that the descent's fins cannot take back).
       double entry_accel = 0;
-      for (int e : m.entry_burn.engines) entry_accel += engines->thrust_n(e, i, pres_pa) / mass_kg;
+      for (int e : entry_engines[ui]) entry_accel += engines->thrust_n(e, i, pres_pa) / mass_kg;
       const double tail_off_mps =
           entry_accel * (veh.engines.engine.shutdown_time_constant_s + 0.5 * h_gnc);
       if (speed - tail_off_mps < m.entry_burn.end_speed_mps || t_in_phase > m.entry_burn.max_duration_s ||

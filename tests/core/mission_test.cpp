@@ -332,7 +332,7 @@ TEST(Mission, ReturnToLaunchSiteBoostsBackAndLandsOnTheLandingZone) {
   EXPECT_LT(r.nav_error_at_touchdown_m, 5.0);
 }
 
-TEST(Mission, OuterEngineFailedAt60sCompletesTheAscentAndEndsWithAStatedOutcome) {
+TEST(Mission, OuterEngineFailedAt60sStillLands) {
   MissionConfig m = load_mission(source("data/missions/asds.toml"));
   m.failures.push_back({3, 60.0});
   MissionBatch batch(m, {LaneInputs{}});
@@ -343,11 +343,44 @@ TEST(Mission, OuterEngineFailedAt60sCompletesTheAscentAndEndsWithAStatedOutcome)
   ASSERT_TRUE(std::isfinite(meco)) << to_string(r.outcome) << ": " << r.reason;
   // Eight engines burn the propellant more slowly: MECO comes later than nominal.
   EXPECT_GT(meco, event_time(nominal_asds(), MissionEvent::meco) + 5.0);
-  // The flight goes on to an end that says what happened (no timeout, no numerical failure).
-  EXPECT_NE(r.outcome, Outcome::timeout) << r.reason;
-  EXPECT_NE(r.outcome, Outcome::numerical_failure) << r.reason;
-  EXPECT_NE(r.outcome, Outcome::in_flight);
-  EXPECT_FALSE(r.reason.empty() && r.outcome != Outcome::landed);
+  // Eight engines burn longer to the range cutoff and leave less propellant for the entry burn,
+  // which the impact predictor plans with its reserve cut: MECO comes where that shorter burn
+  // still brings the booster to the ship, and it lands (before session 7 every engine-out run of
+  // the default campaign came down kilometres long).
+  EXPECT_EQ(r.outcome, Outcome::landed) << r.reason;
+}
+
+TEST(Mission, AnEntryBurnEngineFailureHandsTheBurnToTheNextOppositePair) {
+  // Engine 2 (an outer engine of the entry burn's 1, 2, 6; 6 is its opposite) fails on ascent: the
+  // entry burn flies on 1 and the working opposite pair nearest in azimuth to 2 (3 and 7; ring of
+  // 8 at 45 deg), so it keeps three engines' thrust with no unbalanced moment, and the impact
+  // predictor plans that burn. The nominal flight still lands.
+  MissionConfig m = load_mission(source("data/missions/asds.toml"));
+  ASSERT_EQ(m.entry_burn.engines, (std::vector<int>{0, 1, 5}));
+  m.failures.push_back({1, 100.0});
+  MissionOptions options;
+  options.record_trajectory = {true};
+  MissionBatch batch(m, {LaneInputs{}}, options);
+  batch.run();
+  const MissionRecord& r = batch.record(0);
+  bool noted = false;
+  for (const std::string& note : r.event_notes) noted = noted || note.find("entry burn on engines 1 3 7") != std::string::npos;
+  EXPECT_TRUE(noted) << "no event note names the new entry-burn engines";
+  const TrajectoryRecorder& tr = *batch.trajectory(0);
+  const auto col = [&](const std::string& name) {
+    const auto& c = tr.columns();
+    return static_cast<std::size_t>(std::find_if(c.begin(), c.end(), [&](const ColumnSpec& s) { return s.name == name; }) - c.begin());
+  };
+  const double t_mid = 0.5 * (event_time(r, MissionEvent::entry_burn_start) + event_time(r, MissionEvent::entry_burn_end));
+  bool checked = false;
+  for (std::size_t k = 0; k < tr.rows() && !checked; ++k) {
+    if (tr.column(col("t_s"))[k] < t_mid) continue;
+    for (int e : {1, 3, 7}) EXPECT_GT(tr.column(col("throttle_e" + std::to_string(e)))[k], 0.5) << e;
+    for (int e : {2, 4, 5, 6, 8, 9}) EXPECT_EQ(tr.column(col("throttle_e" + std::to_string(e)))[k], 0.0) << e;
+    checked = true;
+  }
+  EXPECT_TRUE(checked);
+  EXPECT_EQ(r.outcome, Outcome::landed) << r.reason;
 }
 
 TEST(Mission, ALaneFliesTheSameAloneAndInABatchWithOtherRuns) {
