@@ -12,9 +12,11 @@
 //   5. peak resident memory of a campaign process for two run counts (summary output only) on the
 //      short test mission, to show that it does not grow with the run count;
 //   6. the cost of one sensor-noise normal (RunNormalSource: Philox4x64-10 block + inverse CDF),
-//      which the IMU and GNSS models draw about 12 times per lane per mission step.
-// Options: --runs N (default 32), --alone K (runs for item 3, default 8), --rss-runs A,B (default
-// 400,1600), --campaign FILE.
+//      which the IMU and GNSS models draw about 12 times per lane per mission step, one at a time
+//      and in the IMU's four-triad batches (the same values).
+// Options: --runs N (default 128: with fewer, the two threads' last chunks end unequally and item 4
+// measures that), --alone K (runs for item 3, default 8), --rss-runs A,B (default 400,1600),
+// --campaign FILE.
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -90,7 +92,7 @@ double child_peak_rss_mib(const std::string& campaign_file, std::uint64_t n_runs
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::uint64_t n_runs = 32, n_alone = 8, rss_a = 400, rss_b = 1600;
+  std::uint64_t n_runs = 128, n_alone = 8, rss_a = 400, rss_b = 1600;
   std::string campaign_file = std::string(TOUCHDOWN_SOURCE_DIR) + "/data/campaigns/default.toml";
   const std::string short_campaign = std::string(TOUCHDOWN_SOURCE_DIR) + "/tests/data/campaigns/short.toml";
   for (int i = 1; i + 1 < argc; i += 2) {
@@ -152,6 +154,18 @@ int main(int argc, char** argv) {
     for (std::uint64_t stream = 100; stream < 104; ++stream)
       for (std::uint64_t axis = 0; axis < 3; ++axis) sink += noise.standard_normal(3, stream, 3 * k + axis);
   const double ns_normal = 1e9 * (thread_cpu_s() - cpu0) / static_cast<double>(kNormals);
+  // The same normals as the IMU draws them since session 7: four triads per call, blocks back to back
+  // and the inverse CDFs in one vectorised batch (the same values: checked below).
+  double sink_triads = 0;
+  cpu0 = thread_cpu_s();
+  for (std::uint64_t k = 0; k < kNormals / 12; ++k) {
+    const std::uint64_t streams[4] = {100, 101, 102, 103};
+    const std::uint64_t counters[4] = {3 * k, 3 * k, 3 * k, 3 * k};
+    double n12[12];
+    noise.standard_normal_triads(3, 4, streams, counters, n12);
+    for (double z : n12) sink_triads += z;
+  }
+  const double ns_normal_triads = 1e9 * (thread_cpu_s() - cpu0) / static_cast<double>(kNormals);
 
   rusage self{};
   getrusage(RUSAGE_SELF, &self);
@@ -184,9 +198,11 @@ int main(int argc, char** argv) {
   // steps still sample the IMU at the fine rate).
   const double step_s = c.mission.run.step_s;
   const double draws = 12.0 * 540.0 / step_s;
-  std::printf("6. sensor noise: %.1f ns per standard normal (Philox4x64-10 + AS 241); at 12 per lane per %.0f ms "
-              "step a 540 s flight draws %.0f: %.1f ms per run (checksum %.3f)\n",
-              ns_normal, step_s * 1e3, draws, draws * ns_normal * 1e-6, sink);
+  std::printf("6. sensor noise: %.1f ns per standard normal one at a time (Philox4x64-10 + AS 241), %.1f ns in the "
+              "IMU's four-triad batches: %.2fx (same values: %s); at 12 per lane per %.0f ms step a 540 s flight "
+              "draws %.0f: %.1f ms per run (checksum %.3f)\n",
+              ns_normal, ns_normal_triads, ns_normal / ns_normal_triads, sink == sink_triads ? "yes" : "NO", step_s * 1e3,
+              draws, draws * ns_normal_triads * 1e-6, sink);
   (void)one;
   return 0;
 }
