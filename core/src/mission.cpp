@@ -493,6 +493,7 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
     fc.gravity = model.gravity;
     fc.earth = earth;
     fc.gnss_gate_chi2 = m.navigation.gnss_gate_chi2;
+    fc.gnss_gate_reset_fixes = m.navigation.gnss_gate_reset_fixes;
     NavInitialEstimate ie = m.navigation.initial_sigmas;
     ie.t_s = 0.0;
     ie.p_EBcm_E_m = Vec3(x.at(kPx, i), x.at(kPy, i), x.at(kPz, i));
@@ -640,7 +641,16 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
       filter.propagate(sample, h);
       gnss[ui]->observe(t, p, v);
       GnssFix fix;
-      while (gnss[ui]->poll(t, fix)) filter.update_gnss(fix);
+      while (gnss[ui]->poll(t, fix)) {
+        if (filter.update_gnss(fix) == GnssUpdateResult::reset) {
+          std::ostringstream note;
+          note.setf(std::ios::fixed);
+          note.precision(2);
+          note << "t = " << t << " s: navigation: " << m.navigation.gnss_gate_reset_fixes
+               << " GNSS fixes in a row rejected by the gate; position and velocity covariance raised, fix applied";
+          rec[ui].event_notes.push_back(note.str());
+        }
+      }
     }
   }
 }

@@ -230,14 +230,19 @@ void parse_navigation(TomlReader& reader, const toml::table& t, NavigationConfig
   static constexpr std::array kModes = {"filter"sv, "perfect"sv};
   static constexpr std::array kImus = {"navigation_grade"sv, "tactical_grade"sv, "perfect"sv};
   GnssConfig& g = nav.gnss;
+  double reset_fixes = nav.gnss_gate_reset_fixes;
   read_fields(reader, t, "navigation",
               {{"gnss_rate_hz", &g.rate_hz, 1.0, positive, "> 0 Hz", "Hz"},
                {"gnss_latency_s", &g.latency_s, 1.0, non_negative, ">= 0 s", "seconds"},
                {"gnss_sigma_horizontal_m", &g.sigma_north_east_m, 1.0, non_negative, ">= 0 m", "m"},
                {"gnss_sigma_vertical_m", &g.sigma_down_m, 1.0, non_negative, ">= 0 m", "m"},
                {"gnss_sigma_velocity_mps", &g.sigma_velocity_mps, 1.0, non_negative, ">= 0 m/s", "m/s"},
-               {"gnss_gate_chi2", &nav.gnss_gate_chi2, 1.0, non_negative, ">= 0", "chi-square threshold"}},
+               {"gnss_gate_chi2", &nav.gnss_gate_chi2, 1.0, non_negative, ">= 0", "chi-square threshold"},
+               {"gnss_gate_reset_fixes", &reset_fixes, 1.0,
+                [](double v) { return v >= 0 && v <= 1e6 && v == std::floor(v); }, "an integer in [0, 1000000]",
+                "a count of GNSS fixes"}},
               {"mode", "imu"});
+  nav.gnss_gate_reset_fixes = static_cast<int>(reset_fixes);
   if (const auto mode = reader.choice(t, "navigation", "mode", Need::optional, kModes))
     nav.mode = *mode == "perfect" ? NavMode::perfect : NavMode::filter;
   if (const auto imu = reader.choice(t, "navigation", "imu", Need::optional, kImus)) {

@@ -326,21 +326,38 @@ GnssUpdateResult NavFilter::update_gnss(const GnssFix& fix) {
   const double extra_m2 = config_.gnss_extra_position_sigma_m * config_.gnss_extra_position_sigma_m;
   R.topLeftCorner<3, 3>() = fix.R_p_E_m2 + extra_m2 * Mat3::Identity();
   R.bottomRightCorner<3, 3>() = (fix.sigma_v_mps * fix.sigma_v_mps) * Mat3::Identity();
-  const Mat6 S = P_.topLeftCorner<6, 6>() + R;
-  const Eigen::LLT<Mat6> llt(S);  // fixed-size factorisation; the solves below are hand-written
+  Eigen::LLT<Mat6> llt(P_.topLeftCorner<6, 6>() + R);  // fixed-size factorisation; the solves below are hand-written
   if (llt.info() != Eigen::Success) {
     ++n_rejected_;
     return GnssUpdateResult::gated;
   }
-  const Mat6 L = llt.matrixL();
-  const Vec6 inv_d = L.diagonal().cwiseInverse();
+  Mat6 L = llt.matrixL();
+  Vec6 inv_d = L.diagonal().cwiseInverse();
   Eigen::Matrix<double, 1, 6> S_inv_y = y.transpose();  // y^T S^-1 (S symmetric)
   solve_right_cholesky_6(L, inv_d, S_inv_y);
   last_nis_ = S_inv_y.dot(y.transpose());
+  GnssUpdateResult result = GnssUpdateResult::applied;
   if (config_.gnss_gate_chi2 > 0.0 && last_nis_ > config_.gnss_gate_chi2) {
-    ++n_rejected_;
-    return GnssUpdateResult::gated;
+    if (config_.gnss_gate_reset_fixes <= 0 || consecutive_gated_ < config_.gnss_gate_reset_fixes) {
+      ++consecutive_gated_;
+      ++n_rejected_;
+      return GnssUpdateResult::gated;
+    }
+    // Lock-out: the filter's position and velocity variances are below what the fixes say. Raise
+    // them by the innovation and take the fix (a covariance inflation, not a state reset: the
+    // cross-covariances that let the fix correct attitude and biases stay).
+    for (int i = 0; i < 6; ++i) P_(i, i) += y(i) * y(i);
+    llt.compute(P_.topLeftCorner<6, 6>() + R);
+    if (llt.info() != Eigen::Success) {
+      ++n_rejected_;
+      return GnssUpdateResult::gated;
+    }
+    L = llt.matrixL();
+    inv_d = L.diagonal().cwiseInverse();
+    ++n_gate_resets_;
+    result = GnssUpdateResult::reset;
   }
+  consecutive_gated_ = 0;
   // K = P H^T S^-1, P H^T = the first six columns of P; H P = its transpose (P symmetric).
   const Mat6x15 HP = P_.topRows<6>();
   Mat15x6 K = P_.leftCols<6>();
@@ -373,7 +390,7 @@ GnssUpdateResult NavFilter::update_gnss(const GnssFix& fix) {
   symmetrize(P_);
   ++n_applied_;
   refresh_estimate_outputs();
-  return GnssUpdateResult::applied;
+  return result;
 }
 
 void NavFilter::set_truth(const NavTruth& truth) {

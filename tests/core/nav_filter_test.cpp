@@ -523,6 +523,50 @@ TEST(NavFilter, GateRejectsAnOutlierFix) {
   EXPECT_EQ(filter.updates_applied(), 1u);
 }
 
+TEST(NavFilter, GateLockOutRecoveryTakesTheFixAfterNRejectionsInARow) {
+  // A filter that is sure of a position 1 km from where every fix puts it (its covariance far
+  // below its real error): the gate rejects N fixes in a row, then the next one is taken with the
+  // position and velocity variances raised by its innovation, and the estimate goes to the fix.
+  NavFilterConfig fc;
+  fc.gnss_gate_chi2 = 33.11;
+  fc.gnss_gate_reset_fixes = 5;
+  NavInitialEstimate init;
+  init.p_EBcm_E_m = Vec3(6378137.0, 0.0, 0.0);
+  init.sigma_p_E_m = Vec3::Constant(0.1);
+  GnssFix fix;
+  fix.p_EBcm_E_m = init.p_EBcm_E_m + Vec3(1000.0, 0.0, 0.0);
+  fix.R_p_E_m2 = Mat3::Identity();
+  fix.sigma_v_mps = 0.05;
+  NavFilter filter(fc, init);
+  for (int k = 0; k < 5; ++k) ASSERT_EQ(filter.update_gnss(fix), GnssUpdateResult::gated) << k;
+  EXPECT_EQ(filter.estimate().p_EBcm_E_m, init.p_EBcm_E_m);
+  ASSERT_EQ(filter.update_gnss(fix), GnssUpdateResult::reset);
+  // Gain on x after the inflation: (0.01 + 1e6) / (0.01 + 1e6 + 1) of the 1000 m innovation.
+  constexpr double kTol_m = 1e-6;  // linear algebra round-off on a 1e6 variance
+  EXPECT_NEAR(filter.estimate().p_EBcm_E_m.x() - init.p_EBcm_E_m.x(), 1000.0 * (0.01 + 1e6) / (0.01 + 1e6 + 1.0), kTol_m);
+  EXPECT_EQ(filter.gate_resets(), 1u);
+  EXPECT_EQ(filter.updates_rejected(), 5u);
+  EXPECT_EQ(filter.updates_applied(), 1u);
+  // The filter now agrees with the fixes: the next one passes the gate.
+  EXPECT_EQ(filter.update_gnss(fix), GnssUpdateResult::applied);
+
+  // An applied fix starts the count again: outliers between good fixes never reach the reset.
+  NavFilter again(fc, init);
+  GnssFix good = fix;
+  good.p_EBcm_E_m = init.p_EBcm_E_m;
+  for (int round = 0; round < 3; ++round) {
+    for (int k = 0; k < 5; ++k) EXPECT_EQ(again.update_gnss(fix), GnssUpdateResult::gated) << round << " " << k;
+    EXPECT_EQ(again.update_gnss(good), GnssUpdateResult::applied) << round;
+  }
+  EXPECT_EQ(again.gate_resets(), 0u);
+
+  // 0 turns the recovery off: a pure gate rejects them all.
+  fc.gnss_gate_reset_fixes = 0;
+  NavFilter pure(fc, init);
+  for (int k = 0; k < 50; ++k) EXPECT_EQ(pure.update_gnss(fix), GnssUpdateResult::gated) << k;
+  EXPECT_EQ(pure.gate_resets(), 0u);
+}
+
 TEST(NavFilter, RejectsFixesOlderThanItsHistory) {
   NavFilterConfig fc;
   NavInitialEstimate init;

@@ -173,6 +173,10 @@ struct NavigationConfig {
   ImuConfig imu = ImuConfig::navigation_grade();
   GnssConfig gnss;
   double gnss_gate_chi2 = 33.11;   ///< chi-square(6) gate at 1e-5 (0: off)
+  /// Gate lock-out recovery (NavFilterConfig::gnss_gate_reset_fixes): after this many gated fixes
+  /// in a row (20: 2 s at 10 Hz, where a false rejection at the 1e-5 gate happens once in 10^5
+  /// fixes) the next one is taken with the covariance raised. 0: off.
+  int gnss_gate_reset_fixes = 20;
   NavInitialEstimate initial_sigmas;  ///< sigmas only (the mean is the truth at liftoff)
 };
 

@@ -100,6 +100,13 @@ struct NavFilterConfig {
   /// chi-square(6), from its closed-form tail P(X > x) = exp(-x/2) (1 + x/2 + x^2/8): 22.46 (1e-3),
   /// 27.86 (1e-4), 33.11 (1e-5).
   double gnss_gate_chi2 = 0.0;
+  /// Gate lock-out recovery: after this many consecutive gated fixes, the next fix the gate would
+  /// reject is applied, with the position and velocity variances first raised by its innovation
+  /// (y_i^2 added to each diagonal element), so that it is about a 1-sigma fix for the filter. A
+  /// filter whose covariance has fallen below its real error (an accelerometer scale-factor error
+  /// under sustained thrust is not a state: docs/gnc/navigation.md) otherwise rejects every later
+  /// fix and coasts on the IMU for the rest of the flight. 0: never (a pure gate).
+  int gnss_gate_reset_fixes = 0;
   /// Whether the bias covariance grows with the change of f and w by the M sigmas (see header).
   bool model_scale_misalignment = true;
 };
@@ -146,6 +153,7 @@ struct NavTruth {
 enum class GnssUpdateResult {
   applied,      ///< the fix corrected the estimate
   gated,        ///< rejected by the chi-square gate
+  reset,        ///< applied after gnss_gate_reset_fixes gated fixes in a row, covariance raised first
   too_old,      ///< validity time older than the estimate history
   ignored,      ///< perfect-navigation mode
 };
@@ -184,6 +192,8 @@ class NavFilter {
   /// Counts of GNSS updates by result.
   std::uint64_t updates_applied() const { return n_applied_; }
   std::uint64_t updates_rejected() const { return n_rejected_; }
+  /// Fixes applied by the gate lock-out recovery (GnssUpdateResult::reset; also counted as applied).
+  std::uint64_t gate_resets() const { return n_gate_resets_; }
   const NavFilterConfig& config() const { return config_; }
 
  private:
@@ -221,7 +231,8 @@ class NavFilter {
   int history_head_ = 0;   ///< index of the newest entry
   int history_size_ = 0;
   double last_nis_ = 0.0;
-  std::uint64_t n_applied_ = 0, n_rejected_ = 0;
+  std::uint64_t n_applied_ = 0, n_rejected_ = 0, n_gate_resets_ = 0;
+  int consecutive_gated_ = 0;  ///< gated fixes since the last applied one
 };
 
 /// Attitude error dtheta_E [rad] with R_EB_true = Exp(dtheta_E) R_EB_est (the filter's convention).
