@@ -1166,11 +1166,17 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
   const double propellant_kg = mass->lox_kg()[i] + mass->rp1_kg()[i];
   // Drag estimation, engines off and descending with at least 0.05 m/s^2 of modelled drag (from
   // about 70 km: a navigation-grade accelerometer's bias is ~2.5e-4 m/s^2): first-order filter (2 s)
-  // of the measured specific force over the modelled drag acceleration. Held through the burns.
+  // of the measured drag over the modelled drag acceleration. Held through the burns. The measured
+  // drag is the specific force's component against the (forecast-relative) airflow, not its
+  // magnitude: the RCS and the lift of the booster as it turns to the entry attitude add a lateral
+  // 0.1-0.2 m/s^2 at 65-60 km, where the drag is 0.2-0.3 m/s^2, and with the magnitude the scale
+  // rose by 20 % in the last seconds before the entry burn, which then aimed 600 m long (seed 101,
+  // run 180, session 7: the aerodynamic descent took back half and the booster came down 170 m off).
   if ((ph == MissionPhase::coast || ph == MissionPhase::aero_descent) && v.dot(up_E) < 0 && t - t_phase[ui] > 2.0) {
     const double a_model = 0.5 * rho * drag_area_m2(mach_air) * airspeed * airspeed / mass_kg;
     if (a_model > 0.05) {
-      const double ratio = clamp(est.f_B_mps2.norm() / a_model, 0.5, 2.0);
+      const double a_drag = -(R_EB * est.f_B_mps2).dot(air_hat);
+      const double ratio = clamp(a_drag / a_model, 0.5, 2.0);
       drag_scale[ui] += std::min(h_gnc / 2.0, 1.0) * (ratio - drag_scale[ui]);
     }
   }
