@@ -258,3 +258,22 @@ TEST(DefaultCampaign, AFlatAscentIsCaughtByTheLoadBoundedFlightPathHold) {
   EXPECT_TRUE(with.record(0).touched_down) << touchdown::core::to_string(with.record(0).outcome) << ": "
                                            << with.record(0).reason;
 }
+
+TEST(DefaultCampaign, TheDragEstimateIgnoresSidewaysForceBeforeTheEntryBurn) {
+  // Run 180 of the default campaign at seed 101: at 65-60 km, as the booster turns to its entry
+  // attitude, the RCS and the body's lift add 0.1-0.2 m/s^2 sideways to 0.2-0.3 m/s^2 of drag. The
+  // drag estimate took the specific force's magnitude and rose 20 % in the last seconds before the
+  // entry burn, which then aimed 600 m long, and the booster came down 168 m off (missed_target,
+  // session 7). Measured against the airflow the estimate stays on the drag, and the run lands.
+  const std::string root = TOUCHDOWN_SOURCE_DIR;
+  const touchdown::core::MissionConfig m = touchdown::core::load_mission(root + "/data/missions/asds.toml");
+  const tc::CampaignSpec spec =
+      tc::load_campaign(root + "/data/campaigns/default.toml", tc::mission_parameter_registry(m));
+  const tc::MissionDispersions d(m, spec, 101);
+  touchdown::core::MissionBatch batch(m, {d.lane_inputs(180)});
+  batch.run();
+  const touchdown::core::MissionRecord& r = batch.record(0);
+  // If the default campaign changes, pick another run whose drag estimate jumps before the burn.
+  EXPECT_EQ(r.outcome, touchdown::core::Outcome::landed) << touchdown::core::to_string(r.outcome) << ": " << r.reason;
+  EXPECT_LT(std::hypot(r.touchdown_north_m, r.touchdown_east_m), 10.0);
+}
