@@ -1498,12 +1498,19 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       // tau, so the burn goes on giving (thrust/mass) x tau of velocity change after the cut, plus
       // half a GNC period on average for the cut to land on the GNC grid (12 m/s for three engines:
       // at this speed ~150 m at the ground that the descent's fins cannot take back).
-      double entry_accel = 0;
-      for (int e : entry_engines[ui]) entry_accel += engines->thrust_n(e, i, pres_pa) / mass_kg;
-      const double tail_off_mps =
-          entry_accel * (veh.engines.engine.shutdown_time_constant_s + 0.5 * h_gnc);
+      double entry_accel = 0, entry_flow_kgps = 0;
+      for (int e : entry_engines[ui]) {
+        entry_accel += engines->thrust_n(e, i, pres_pa) / mass_kg;
+        entry_flow_kgps += engines->mass_flow_kgps(e)[i];
+      }
+      const double tail_off_s = veh.engines.engine.shutdown_time_constant_s + 0.5 * h_gnc;
+      const double tail_off_mps = entry_accel * tail_off_s;
+      // The propellant reserve is met the same way: the cut comes the tail-off's propellant early, so
+      // that the burn with its tail-off ends at the reserve, where the impact predictor ends it. Cut
+      // at the reserve, the tail-off's 12 m/s more braking put the engine-out runs' landing points
+      // 600-800 m short (seed 101, runs 211 and 1583, session 7).
       if (speed - tail_off_mps < m.entry_burn.end_speed_mps || t_in_phase > m.entry_burn.max_duration_s ||
-          propellant_kg <= m.entry_burn.min_propellant_kg) {
+          propellant_kg - entry_flow_kgps * tail_off_s <= m.entry_burn.min_propellant_kg) {
         set_engines(kNone, veh.engines.engine.throttle_min);
         std::ostringstream s;
         s << "speed " << speed << " m/s, propellant " << propellant_kg << " kg, predicted miss " << miss.norm() << " m";

@@ -339,10 +339,27 @@ TEST(Mission, ReturnToLaunchSiteBoostsBackAndLandsOnTheLandingZone) {
 TEST(Mission, OuterEngineFailedAt60sStillLands) {
   MissionConfig m = load_mission(source("data/missions/asds.toml"));
   m.failures.push_back({3, 60.0});
-  MissionBatch batch(m, {LaneInputs{}});
+  MissionOptions options;
+  options.record_trajectory = {true};
+  MissionBatch batch(m, {LaneInputs{}}, options);
   batch.run();
   const MissionRecord& r = batch.record(0);
   EXPECT_NEAR(event_time(r, MissionEvent::engine_failure), 60.0, 0.05);
+  // The entry burn ends on its propellant reserve, and the cut comes the tail-off's propellant
+  // early, so that the burn with its tail-off (0.2 s time constant, about 130 kg on three engines)
+  // ends at the reserve, as the impact predictor plans it. Tolerance 40 kg: the lead takes the flow
+  // times the time constant, while the real tail-off also drops the throttle to its minimum (23 kg
+  // above the reserve here, 0.5 m/s of the burn); cut at the reserve itself it ended 121 kg below.
+  constexpr double kReserveTol_kg = 40.0;
+  const TrajectoryRecorder& tr = *batch.trajectory(0);
+  const auto col = [&](const std::string& name) {
+    const auto& c = tr.columns();
+    return static_cast<std::size_t>(std::find_if(c.begin(), c.end(), [&](const ColumnSpec& s) { return s.name == name; }) - c.begin());
+  };
+  const double t_after_tail_off = event_time(r, MissionEvent::entry_burn_end) + 2.0;
+  std::size_t k = 0;
+  while (k + 1 < tr.rows() && tr.column(col("t_s"))[k] < t_after_tail_off) ++k;
+  EXPECT_NEAR(tr.column(col("propellant_kg"))[k], m.entry_burn.min_propellant_kg, kReserveTol_kg);
   const double meco = event_time(r, MissionEvent::meco);
   ASSERT_TRUE(std::isfinite(meco)) << to_string(r.outcome) << ": " << r.reason;
   // Eight engines burn the propellant more slowly: MECO comes later than nominal.
