@@ -8,7 +8,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "common/error.h"
 #include "core/wind.h"
@@ -19,6 +21,14 @@ namespace {
 std::filesystem::path source(const char* relative) { return std::filesystem::path(TOUCHDOWN_SOURCE_DIR) / relative; }
 
 double event_time(const MissionRecord& r, MissionEvent e) { return r.event_t_s[static_cast<std::size_t>(e)]; }
+
+/// Values of the trajectory column `name` (throws std::out_of_range if the recorder has none).
+const std::vector<double>& column_named(const TrajectoryRecorder& tr, const std::string& name) {
+  const auto& c = tr.columns();
+  const auto it = std::find_if(c.begin(), c.end(), [&](const ColumnSpec& s) { return s.name == name; });
+  if (it == c.end()) throw std::out_of_range("no trajectory column " + name);
+  return tr.column(static_cast<std::size_t>(it - c.begin()));
+}
 
 OutcomeCriteria m_limits() { return load_mission(source("data/missions/asds.toml")).limits; }
 
@@ -352,14 +362,10 @@ TEST(Mission, OuterEngineFailedAt60sStillLands) {
   // above the reserve here, 0.5 m/s of the burn); cut at the reserve itself it ended 121 kg below.
   constexpr double kReserveTol_kg = 40.0;
   const TrajectoryRecorder& tr = *batch.trajectory(0);
-  const auto col = [&](const std::string& name) {
-    const auto& c = tr.columns();
-    return static_cast<std::size_t>(std::find_if(c.begin(), c.end(), [&](const ColumnSpec& s) { return s.name == name; }) - c.begin());
-  };
   const double t_after_tail_off = event_time(r, MissionEvent::entry_burn_end) + 2.0;
   std::size_t k = 0;
-  while (k + 1 < tr.rows() && tr.column(col("t_s"))[k] < t_after_tail_off) ++k;
-  EXPECT_NEAR(tr.column(col("propellant_kg"))[k], m.entry_burn.min_propellant_kg, kReserveTol_kg);
+  while (k + 1 < tr.rows() && column_named(tr, "t_s")[k] < t_after_tail_off) ++k;
+  EXPECT_NEAR(column_named(tr, "propellant_kg")[k], m.entry_burn.min_propellant_kg, kReserveTol_kg);
   const double meco = event_time(r, MissionEvent::meco);
   ASSERT_TRUE(std::isfinite(meco)) << to_string(r.outcome) << ": " << r.reason;
   // Eight engines burn the propellant more slowly: MECO comes later than nominal.
@@ -388,16 +394,12 @@ TEST(Mission, AnEntryBurnEngineFailureHandsTheBurnToTheNextOppositePair) {
   for (const std::string& note : r.event_notes) noted = noted || note.find("entry burn on engines 1 3 7") != std::string::npos;
   EXPECT_TRUE(noted) << "no event note names the new entry-burn engines";
   const TrajectoryRecorder& tr = *batch.trajectory(0);
-  const auto col = [&](const std::string& name) {
-    const auto& c = tr.columns();
-    return static_cast<std::size_t>(std::find_if(c.begin(), c.end(), [&](const ColumnSpec& s) { return s.name == name; }) - c.begin());
-  };
   const double t_mid = 0.5 * (event_time(r, MissionEvent::entry_burn_start) + event_time(r, MissionEvent::entry_burn_end));
   bool checked = false;
   for (std::size_t k = 0; k < tr.rows() && !checked; ++k) {
-    if (tr.column(col("t_s"))[k] < t_mid) continue;
-    for (int e : {1, 3, 7}) EXPECT_GT(tr.column(col("throttle_e" + std::to_string(e)))[k], 0.5) << e;
-    for (int e : {2, 4, 5, 6, 8, 9}) EXPECT_EQ(tr.column(col("throttle_e" + std::to_string(e)))[k], 0.0) << e;
+    if (column_named(tr, "t_s")[k] < t_mid) continue;
+    for (int e : {1, 3, 7}) EXPECT_GT(column_named(tr, "throttle_e" + std::to_string(e))[k], 0.5) << e;
+    for (int e : {2, 4, 5, 6, 8, 9}) EXPECT_EQ(column_named(tr, "throttle_e" + std::to_string(e))[k], 0.0) << e;
     checked = true;
   }
   EXPECT_TRUE(checked);
