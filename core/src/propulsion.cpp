@@ -1,6 +1,5 @@
 #include "core/propulsion.h"
 
-#include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -59,10 +58,7 @@ EngineCluster::EngineCluster(EngineClusterConfig config, int n_lanes)
       state_(n_lanes, kNumFields * std::max(n_engines_, 1)),
       lane_(n_lanes, kNumLaneCols),
       scratch_(n_lanes, kNumScratch),
-      alloc_thrust_(static_cast<std::size_t>(std::max(n_engines_, 0))),
-      alloc_arm_(alloc_thrust_.size()),
-      alloc_u_py_(2 * alloc_thrust_.size()),
-      alloc_u_roll_(alloc_u_py_.size()) {
+      alloc_(n_lanes, kNumAlloc + std::max(n_engines_, 1)) {
   const EngineConfig& c = config_.engine;
   TOUCHDOWN_CHECK(n_engines_ > 0, n_engines_);
   TOUCHDOWN_CHECK(c.throttle_time_constant_s > 0 && c.gimbal_time_constant_s > 0 && c.startup_time_constant_s > 0 &&
@@ -288,88 +284,190 @@ void EngineCluster::allocate_gimbals(const CgArrays& cg, const std::array<const 
                                      const double* p_ambient_pa, const std::array<double*, 3>& moment_achieved_B_nm) {
   const int n = n_padded();
   const double gmax = config_.engine.gimbal_max_rad;
-  // Regularisation of B B^T relative to its trace: keeps the solve finite when an axis has no
-  // authority (e.g. roll with only the centre engine running) without changing a well-posed
-  // solution beyond rounding.
+  // Regularisation: the d pivot and the roll Schur complement get 1e-15 of the trace (finite when
+  // there is no thrust arm at all). When roll authority is lost (one engine, or engines in a line
+  // with the centre of mass, e.g. the landing engine alone with the CG off the axis), B B^T is
+  // singular: its Schur complement is rounding, below 1e-9 of a, and the solve would turn rounding
+  // noise into gimbal deflections (times 1e15 for a roll demand). Such a lane has no roll direction
+  // in the solve: pitch and yaw are met (they take priority; the roll they induce is the RCS's) and
+  // a roll demand moves no gimbal. A lane with roll authority has a complement of the order of a.
   constexpr double kRelativeRegularisation = 1e-15;
+  constexpr double kRollAuthorityFloor = 1e-9;
   constexpr double kMinAllocationThrust_n = 1.0;  // [N] below: nothing to allocate
-  // Work arrays sized in the constructor (this runs at every GNC step: no allocation here).
-  std::vector<double>& thrust = alloc_thrust_;
-  std::vector<Eigen::Vector3d>& arm = alloc_arm_;
-  std::vector<double>& u_py = alloc_u_py_;
-  std::vector<double>& u_roll = alloc_u_roll_;
+  const EngineConfig& c = config_.engine;
+  const double pe_scales = c.exit_pressure_scales_with_throttle ? 1.0 : 0.0;
+  // Structure of arrays over lanes, every loop vectorised (this runs at every GNC step). With
+  // r = p_BoGimbal - p_BoBcm and the columns b_pitch = T (r_y, -r_x, 0), b_yaw = T (r_z, 0, -r_x) of
+  // B, the matrix B B^T = sum over engines has the arrow form
+  //   [a b c; b d 0; c 0 d],  a = sum T^2 (r_y^2 + r_z^2), b = -sum T^2 r_x r_y, c = -sum T^2 r_x r_z,
+  //   d = sum T^2 r_x^2,
+  // and M0 = sum r x (T, 0, 0) = (0, sum T r_z, -sum T r_y). Its solve by the Schur complement of the
+  // d block, s = a - (b^2 + c^2) / d, is the elimination LDLT with pivoting performs on it (the d
+  // pivots first); s >= the regularisation for the symmetric positive definite B B^T + lambda I.
+  double* __restrict A = alloc_.col(kAllocA);
+  double* __restrict Bc = alloc_.col(kAllocB);
+  double* __restrict C = alloc_.col(kAllocC);
+  double* __restrict D = alloc_.col(kAllocD);
+  double* __restrict m0y = alloc_.col(kAllocM0y);
+  double* __restrict m0z = alloc_.col(kAllocM0z);
+  double* __restrict tsum = alloc_.col(kAllocThrustSum);
+  const double* __restrict cx = cg[0];
+  const double* __restrict cy = cg[1];
+  const double* __restrict cz = cg[2];
+#pragma omp simd
+  for (int i = 0; i < n; ++i) A[i] = Bc[i] = C[i] = D[i] = m0y[i] = m0z[i] = tsum[i] = 0.0;
+  for (int e = 0; e < n_engines_; ++e) {
+    const Eigen::Vector3d& g = config_.p_BoGimbal_B_m[static_cast<std::size_t>(e)];
+    const double* __restrict run = col(kRunLevel, e);
+    const double* __restrict failed = col(kFailed, e);
+    const double* __restrict thr = col(kThrottle, e);
+    const double* __restrict fs = col(kFlowScale, e);
+    const double* __restrict vs = col(kVeScale, e);
+    double* __restrict te = alloc_.col(kNumAlloc + e);
+#pragma omp simd
+    for (int i = 0; i < n; ++i) {
+      // thrust_n(e, i, p_ambient_pa[i]), same operations.
+      const double pe_factor = pe_scales > 0.0 ? thr[i] : 1.0;
+      const double t = run[i] * (1.0 - failed[i]) *
+                       (thr[i] * fs[i] * c.mass_flow_max_kgps * vs[i] * c.exhaust_velocity_mps +
+                        c.exit_area_m2 * (c.exit_pressure_pa * pe_factor - p_ambient_pa[i]));
+      te[i] = t;
+      const double rx = g.x() - cx[i], ry = g.y() - cy[i], rz = g.z() - cz[i];
+      const double t2 = t * t;
+      A[i] += t2 * (ry * ry + rz * rz);
+      Bc[i] -= t2 * (rx * ry);
+      C[i] -= t2 * (rx * rz);
+      D[i] += t2 * (rx * rx);
+      m0y[i] += t * rz;
+      m0z[i] -= t * ry;
+      tsum[i] += std::fabs(t);
+    }
+  }
+  double* __restrict yp0 = alloc_.col(kAllocYp0);
+  double* __restrict yr0 = alloc_.col(kAllocYr0);
+  double* __restrict beta = alloc_.col(kAllocBeta);
+  double* __restrict gamma = alloc_.col(kAllocGamma);
+  double* __restrict q1 = alloc_.col(kAllocQ1);
+  double* __restrict q2 = alloc_.col(kAllocQ2);
+  double* __restrict on = alloc_.col(kAllocOn);
+  const double* __restrict mdx = moment_des_B_nm[0];
+  const double* __restrict mdy = moment_des_B_nm[1];
+  const double* __restrict mdz = moment_des_B_nm[2];
+#pragma omp simd
   for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3d p_cg(cg[0][i], cg[1][i], cg[2][i]);
-    Eigen::Matrix3d bbt = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d m0 = Eigen::Vector3d::Zero();
-    for (int e = 0; e < n_engines_; ++e) {
-      const auto ue = static_cast<std::size_t>(e);
-      thrust[ue] = thrust_n(e, i, p_ambient_pa[i]);
-      arm[ue] = config_.p_BoGimbal_B_m[ue] - p_cg;
-      const Eigen::Vector3d& r = arm[ue];
-      const double t = thrust[ue];
-      const Eigen::Vector3d b_pitch(t * r.y(), -t * r.x(), 0.0);
-      const Eigen::Vector3d b_yaw(t * r.z(), 0.0, -t * r.x());
-      bbt += b_pitch * b_pitch.transpose() + b_yaw * b_yaw.transpose();
-      m0 += r.cross(Eigen::Vector3d(t, 0.0, 0.0));
+    // No thrust to steer with (engines off or tailing off): centre the gimbals (on = 0). Solving
+    // with a vanishing B would overflow (a tail-off decays to subnormal thrust).
+    const bool steer = tsum[i] > kMinAllocationThrust_n;
+    on[i] = steer ? 1.0 : 0.0;
+    const double reg = kRelativeRegularisation * (A[i] + 2.0 * D[i]) + 1e-300;
+    const double d = steer ? D[i] + reg : 1.0;
+    const double inv_d = 1.0 / d;
+    const double be = Bc[i] * inv_d, ga = C[i] * inv_d;
+    const double schur = A[i] - (be * Bc[i] + ga * C[i]);
+    const bool roll = steer && schur > kRollAuthorityFloor * A[i];
+    const double inv_s = roll ? 1.0 / (schur + reg) : 0.0;
+    const double dmy = mdy[i] - m0y[i], dmz = mdz[i] - m0z[i];
+    // y = (B B^T)^-1 rhs for rhs (0, dm_y, dm_z) (pitch/yaw) and (dm_x, 0, 0) (roll): y0 by the Schur
+    // complement, then y1 = q1 - beta y0, y2 = q2 - gamma y0 (q = rhs / d), folded into u below.
+    yp0[i] = -(be * dmy + ga * dmz) * inv_s;
+    yr0[i] = mdx[i] * inv_s;
+    beta[i] = be;
+    gamma[i] = ga;
+    q1[i] = dmy * inv_d;
+    q2[i] = dmz * inv_d;
+  }
+  // u = B^T y per engine: d_theta = T (r_y y0 - r_x y1) = T (k_th y0 - r_x q1), k_th = r_y + r_x beta,
+  // d_psi = T (k_ps y0 - r_x q2), k_ps = r_z + r_x gamma (the roll solve has q = 0). The large y0 of a
+  // lane without roll authority multiplies k, which is small there, instead of cancelling between
+  // two large terms.
+  double* __restrict spy = alloc_.col(kAllocScalePy);
+  double* __restrict sro = alloc_.col(kAllocScaleRoll);
+#pragma omp simd
+  for (int i = 0; i < n; ++i) spy[i] = sro[i] = 1.0;
+  // Pitch/yaw scale: the largest common factor keeping every gimbal within +-gmax.
+  for (int e = 0; e < n_engines_; ++e) {
+    const Eigen::Vector3d& g = config_.p_BoGimbal_B_m[static_cast<std::size_t>(e)];
+    const double* __restrict te = alloc_.col(kNumAlloc + e);
+#pragma omp simd
+    for (int i = 0; i < n; ++i) {
+      const double rx = g.x() - cx[i], ry = g.y() - cy[i], rz = g.z() - cz[i];
+      const double t = te[i];
+      const double u_th = std::fabs(t * ((ry + rx * beta[i]) * yp0[i] - rx * q1[i]));
+      const double u_ps = std::fabs(t * ((rz + rx * gamma[i]) * yp0[i] - rx * q2[i]));
+      // gmax / max(u, gmax): 1 within the limit (no division under a condition: vectorises).
+      const double u_max = u_th > u_ps ? u_th : u_ps;
+      const double sc = gmax / (u_max > gmax ? u_max : gmax);
+      spy[i] = sc < spy[i] ? sc : spy[i];
     }
-    double thrust_sum = 0.0;
-    for (int e = 0; e < n_engines_; ++e) thrust_sum += std::fabs(thrust[static_cast<std::size_t>(e)]);
-    if (!(thrust_sum > kMinAllocationThrust_n)) {
-      // No thrust to steer with (engines off or tailing off): centre the gimbals. Solving with a
-      // vanishing B would overflow (a tail-off decays to subnormal thrust).
-      for (int e = 0; e < n_engines_; ++e) col(kCmdPitch, e)[i] = col(kCmdYaw, e)[i] = 0.0;
-      for (int a = 0; a < 3; ++a)
-        if (moment_achieved_B_nm[static_cast<std::size_t>(a)] != nullptr)
-          moment_achieved_B_nm[static_cast<std::size_t>(a)][i] = std::isfinite(m0(a)) ? m0(a) : 0.0;
-      continue;
+  }
+  // Roll: the largest factor with |scale_py u_py + scale_roll u_roll| <= gmax, moving toward the
+  // limit on u_roll's side.
+  for (int e = 0; e < n_engines_; ++e) {
+    const Eigen::Vector3d& g = config_.p_BoGimbal_B_m[static_cast<std::size_t>(e)];
+    const double* __restrict te = alloc_.col(kNumAlloc + e);
+#pragma omp simd
+    for (int i = 0; i < n; ++i) {
+      const double rx = g.x() - cx[i], ry = g.y() - cy[i], rz = g.z() - cz[i];
+      const double t = te[i];
+      const double k_th = ry + rx * beta[i], k_ps = rz + rx * gamma[i];
+      const double base_th = spy[i] * (t * (k_th * yp0[i] - rx * q1[i]));
+      const double base_ps = spy[i] * (t * (k_ps * yp0[i] - rx * q2[i]));
+      const double ur_th = t * k_th * yr0[i];
+      const double ur_ps = t * k_ps * yr0[i];
+      const double room_th = gmax - std::copysign(1.0, ur_th) * base_th;
+      const double room_ps = gmax - std::copysign(1.0, ur_ps) * base_ps;
+      const double a_th = std::fabs(ur_th), a_ps = std::fabs(ur_ps);
+      const double q_th = room_th / (a_th > 1e-300 ? a_th : 1e-300);
+      const double q_ps = room_ps / (a_ps > 1e-300 ? a_ps : 1e-300);
+      const double s_th = a_th > 0.0 ? (q_th > 0.0 ? q_th : 0.0) : 1.0;
+      const double s_ps = a_ps > 0.0 ? (q_ps > 0.0 ? q_ps : 0.0) : 1.0;
+      const double sm = s_th < s_ps ? s_th : s_ps;
+      sro[i] = sm < sro[i] ? sm : sro[i];
     }
-    bbt.diagonal().array() += kRelativeRegularisation * bbt.trace() + 1e-300;
-    const Eigen::LDLT<Eigen::Matrix3d> ldlt(bbt);
-    const Eigen::Vector3d dm(moment_des_B_nm[0][i] - m0.x(), moment_des_B_nm[1][i] - m0.y(),
-                             moment_des_B_nm[2][i] - m0.z());
-    const Eigen::Vector3d y_py = ldlt.solve(Eigen::Vector3d(0.0, dm.y(), dm.z()));
-    const Eigen::Vector3d y_roll = ldlt.solve(Eigen::Vector3d(dm.x(), 0.0, 0.0));
-    double scale_py = 1.0;
-    for (int e = 0; e < n_engines_; ++e) {
-      const auto ue = static_cast<std::size_t>(e);
-      const Eigen::Vector3d& r = arm[ue];
-      const double t = thrust[ue];
-      const Eigen::Vector3d b_pitch(t * r.y(), -t * r.x(), 0.0);
-      const Eigen::Vector3d b_yaw(t * r.z(), 0.0, -t * r.x());
-      u_py[2 * ue] = b_pitch.dot(y_py);
-      u_py[2 * ue + 1] = b_yaw.dot(y_py);
-      u_roll[2 * ue] = b_pitch.dot(y_roll);
-      u_roll[2 * ue + 1] = b_yaw.dot(y_roll);
-      for (int k = 0; k < 2; ++k) {
-        const double v = std::fabs(u_py[2 * ue + static_cast<std::size_t>(k)]);
-        if (v > gmax) scale_py = std::min(scale_py, gmax / v);
+  }
+  const bool want_achieved = moment_achieved_B_nm[0] != nullptr || moment_achieved_B_nm[1] != nullptr ||
+                             moment_achieved_B_nm[2] != nullptr;
+  double* __restrict ax = alloc_.col(kAllocAchX);
+  double* __restrict ay = alloc_.col(kAllocAchY);
+  double* __restrict az = alloc_.col(kAllocAchZ);
+  if (want_achieved) {
+#pragma omp simd
+    for (int i = 0; i < n; ++i) {
+      ax[i] = 0.0;
+      ay[i] = std::isfinite(m0y[i]) || on[i] > 0.0 ? m0y[i] : 0.0;
+      az[i] = std::isfinite(m0z[i]) || on[i] > 0.0 ? m0z[i] : 0.0;
+    }
+  }
+  for (int e = 0; e < n_engines_; ++e) {
+    const Eigen::Vector3d& g = config_.p_BoGimbal_B_m[static_cast<std::size_t>(e)];
+    const double* __restrict te = alloc_.col(kNumAlloc + e);
+    double* __restrict cmd_th = col(kCmdPitch, e);
+    double* __restrict cmd_ps = col(kCmdYaw, e);
+#pragma omp simd
+    for (int i = 0; i < n; ++i) {
+      const double rx = g.x() - cx[i], ry = g.y() - cy[i], rz = g.z() - cz[i];
+      const double t = te[i];
+      const double k_th = ry + rx * beta[i], k_ps = rz + rx * gamma[i];
+      const double d_theta = spy[i] * (t * (k_th * yp0[i] - rx * q1[i])) + sro[i] * (t * k_th * yr0[i]);
+      const double d_psi = spy[i] * (t * (k_ps * yp0[i] - rx * q2[i])) + sro[i] * (t * k_ps * yr0[i]);
+      cmd_th[i] = on[i] > 0.0 ? d_theta : 0.0;
+      cmd_ps[i] = on[i] > 0.0 ? d_psi : 0.0;
+    }
+    if (want_achieved) {
+#pragma omp simd
+      for (int i = 0; i < n; ++i) {
+        const double rx = g.x() - cx[i], ry = g.y() - cy[i], rz = g.z() - cz[i];
+        const double t = te[i] * on[i];
+        ax[i] += t * ry * cmd_th[i] + t * rz * cmd_ps[i];
+        ay[i] -= t * rx * cmd_th[i];
+        az[i] -= t * rx * cmd_ps[i];
       }
     }
-    double scale_roll = 1.0;
-    for (std::size_t j = 0; j < u_py.size(); ++j) {
-      const double base = scale_py * u_py[j];
-      const double ur = u_roll[j];
-      if (ur == 0.0) continue;
-      // Largest b with |base + b ur| <= gmax, moving toward the limit on ur's side.
-      const double room = gmax - std::copysign(1.0, ur) * base;
-      scale_roll = std::min(scale_roll, std::max(0.0, room / std::fabs(ur)));
-    }
-    Eigen::Vector3d achieved = m0;
-    for (int e = 0; e < n_engines_; ++e) {
-      const auto ue = static_cast<std::size_t>(e);
-      const double d_theta = scale_py * u_py[2 * ue] + scale_roll * u_roll[2 * ue];
-      const double d_psi = scale_py * u_py[2 * ue + 1] + scale_roll * u_roll[2 * ue + 1];
-      col(kCmdPitch, e)[i] = d_theta;
-      col(kCmdYaw, e)[i] = d_psi;
-      const Eigen::Vector3d& r = arm[ue];
-      const double t = thrust[ue];
-      achieved += Eigen::Vector3d(t * r.y(), -t * r.x(), 0.0) * d_theta + Eigen::Vector3d(t * r.z(), 0.0, -t * r.x()) * d_psi;
-    }
-    for (int a = 0; a < 3; ++a)
-      if (moment_achieved_B_nm[static_cast<std::size_t>(a)] != nullptr)
-        moment_achieved_B_nm[static_cast<std::size_t>(a)][i] = achieved(a);
   }
+  if (want_achieved)
+    for (int a = 0; a < 3; ++a)
+      if (double* out = moment_achieved_B_nm[static_cast<std::size_t>(a)]; out != nullptr)
+        std::copy(alloc_.col(kAllocAchX + a), alloc_.col(kAllocAchX + a) + n, out);
 }
 
 }  // namespace touchdown::core

@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
+
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -346,6 +349,136 @@ TEST(GimbalAllocation, TrimsTheEngineOutMoment) {
   const Eigen::Vector3d actual = settled_moment(a.engines, a.cg);
   // Untrimmed the offset would be 1.3 m * 924 kN = 1.2e6 N m; trimmed, small-angle residual only.
   EXPECT_LT(actual.norm(), 1e-3 * 1.3 * kVacuumThrust_n);
+}
+
+// Reference for the vectorised allocation: the header's formulas lane by lane, B B^T + lambda I
+// assembled densely and solved by Eigen's pivoting LDLT (the implementation before the allocation
+// was written over lanes).
+struct ReferenceAllocation {
+  std::vector<double> pitch, yaw;  // per engine
+  Eigen::Vector3d achieved;
+};
+ReferenceAllocation reference_allocation(const EngineClusterConfig& cfg, const std::vector<double>& thrust,
+                                         const Eigen::Vector3d& p_cg, const Eigen::Vector3d& want) {
+  const int n = static_cast<int>(thrust.size());
+  const double gmax = cfg.engine.gimbal_max_rad;
+  Eigen::MatrixXd B(3, 2 * n);
+  Eigen::Vector3d m0 = Eigen::Vector3d::Zero();
+  for (int e = 0; e < n; ++e) {
+    const Eigen::Vector3d r = cfg.p_BoGimbal_B_m[static_cast<std::size_t>(e)] - p_cg;
+    const double t = thrust[static_cast<std::size_t>(e)];
+    B.col(2 * e) = Eigen::Vector3d(t * r.y(), -t * r.x(), 0.0);
+    B.col(2 * e + 1) = Eigen::Vector3d(t * r.z(), 0.0, -t * r.x());
+    m0 += r.cross(Eigen::Vector3d(t, 0.0, 0.0));
+  }
+  Eigen::Matrix3d bbt = B * B.transpose();
+  bbt.diagonal().array() += 1e-15 * bbt.trace() + 1e-300;
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(bbt);
+  const Eigen::Vector3d dm = want - m0;
+  const Eigen::VectorXd u_py = B.transpose() * ldlt.solve(Eigen::Vector3d(0.0, dm.y(), dm.z()));
+  const Eigen::VectorXd u_roll = B.transpose() * ldlt.solve(Eigen::Vector3d(dm.x(), 0.0, 0.0));
+  const double peak = u_py.cwiseAbs().maxCoeff();
+  const double s_py = peak > gmax ? gmax / peak : 1.0;
+  double s_roll = 1.0;
+  for (int j = 0; j < 2 * n; ++j)
+    if (u_roll(j) != 0.0)
+      s_roll = std::min(s_roll, std::max(0.0, (gmax - std::copysign(1.0, u_roll(j)) * s_py * u_py(j)) / std::fabs(u_roll(j))));
+  const Eigen::VectorXd u = s_py * u_py + s_roll * u_roll;
+  ReferenceAllocation out;
+  for (int e = 0; e < n; ++e) {
+    out.pitch.push_back(u(2 * e));
+    out.yaw.push_back(u(2 * e + 1));
+  }
+  out.achieved = m0 + B * u;
+  return out;
+}
+
+TEST(GimbalAllocation, VectorisedOverLanesMatchesTheDenseSolveInEveryLane) {
+  // 37 lanes (not a multiple of the SIMD width): every lane a different case. The centre of mass
+  // moves off the axis by up to 0.3 m, the throttles differ, and each lane runs its own engine set:
+  // all nine, the ascent's outer engines with one failed, three in a line (entry burn), the centre
+  // engine alone (no roll authority: the regularisation), two, or none (gimbals centred). The demands
+  // go from within authority to a hundred times beyond it (saturation of pitch/yaw, then of roll).
+  constexpr int kLanes = 37;
+  const EngineClusterConfig cfg = nine_engines();
+  EngineCluster engines(cfg, kLanes);
+  const std::vector<std::vector<int>> sets = {{0, 1, 2, 3, 4, 5, 6, 7, 8}, {0, 1, 2, 3, 4, 5, 6, 7, 8}, {0, 1, 5},
+                                              {0}, {1, 5}, {}};
+  Cg cg(engines.n_padded(), 20.0);
+  std::vector<Eigen::Vector3d> want(kLanes);
+  const double full = 9.0 * kVacuumThrust_n * 17.5 * cfg.engine.gimbal_max_rad;  // pitch authority, order of
+  for (int lane = 0; lane < kLanes; ++lane) {
+    const auto ul = static_cast<std::size_t>(lane);
+    const std::vector<int>& on = sets[ul % sets.size()];
+    for (int e : on) engines.set_command(lane, e, true, 0.4 + 0.015 * lane + 0.01 * e, 0.0, 0.0);
+    if (ul % sets.size() == 1) engines.set_failed(lane, 3, true);
+    cg.x[ul] = 18.0 + 0.25 * lane;
+    cg.y[ul] = 0.3 * std::sin(1.7 * lane);
+    cg.z[ul] = 0.3 * std::cos(2.3 * lane);
+    const double level = std::pow(10.0, -2.0 + 4.0 * (lane % 7) / 6.0);  // 0.01 .. 100 of `full`
+    want[ul] = level * full * Eigen::Vector3d(0.05 * std::cos(lane), std::sin(0.9 * lane), std::cos(1.3 * lane));
+  }
+  run_for(engines, kSettle_s, 0.01);
+  const auto n = static_cast<std::size_t>(engines.n_padded());
+  std::vector<double> mx(n, 0.0), my(n, 0.0), mz(n, 0.0), ax(n), ay(n), az(n), p_amb(n, 0.0);
+  for (int lane = 0; lane < kLanes; ++lane) {
+    const auto ul = static_cast<std::size_t>(lane);
+    mx[ul] = want[ul].x();
+    my[ul] = want[ul].y();
+    mz[ul] = want[ul].z();
+    p_amb[ul] = 1000.0 * lane;  // sea level to 37 kPa
+  }
+  engines.allocate_gimbals(cg.arrays(), {mx.data(), my.data(), mz.data()}, p_amb.data(), {ax.data(), ay.data(), az.data()});
+  const double gmax = cfg.engine.gimbal_max_rad;
+  int saturated = 0;
+  for (int lane = 0; lane < kLanes; ++lane) {
+    const auto ul = static_cast<std::size_t>(lane);
+    const std::vector<int>& on = sets[ul % sets.size()];
+    std::vector<double> thrust;
+    for (int e = 0; e < 9; ++e) thrust.push_back(engines.thrust_n(e, lane, p_amb[ul]));
+    const Eigen::Vector3d p_cg(cg.x[ul], cg.y[ul], cg.z[ul]);
+    std::vector<double> pitch(9, 0.0), yaw(9, 0.0);
+    Eigen::Vector3d achieved = Eigen::Vector3d::Zero();
+    // Relative agreement: rounding of the two eliminations (1e-9), or for the centre engine alone
+    // (no roll authority, B B^T singular) against the closed form.
+    double tol = 1e-9;
+    if (on.size() == 1) {
+      // One engine: d_theta = -dM_y / (T r_x), d_psi = -dM_z / (T r_x) with dM = want - M0, M0 =
+      // r x (T, 0, 0); pitch and yaw met, their roll left to the RCS; saturation scales both.
+      const Eigen::Vector3d r = cfg.p_BoGimbal_B_m[0] - p_cg;
+      const double t = thrust[0];
+      const Eigen::Vector3d dm = want[ul] - r.cross(Eigen::Vector3d(t, 0.0, 0.0));
+      pitch[0] = -dm.y() / (t * r.x());
+      yaw[0] = -dm.z() / (t * r.x());
+      const double peak = std::max(std::fabs(pitch[0]), std::fabs(yaw[0]));
+      if (peak > gmax) {
+        pitch[0] *= gmax / peak;
+        yaw[0] *= gmax / peak;
+      }
+    } else if (!on.empty()) {
+      const ReferenceAllocation ref = reference_allocation(cfg, thrust, p_cg, want[ul]);
+      pitch = ref.pitch;
+      yaw = ref.yaw;
+      achieved = ref.achieved;
+    }
+    double peak = 0.0;
+    for (int e = 0; e < 9; ++e) {
+      EXPECT_NEAR(engines.gimbal_pitch_command_rad(e)[lane], pitch[static_cast<std::size_t>(e)], tol * gmax)
+          << "lane " << lane << " engine " << e;
+      EXPECT_NEAR(engines.gimbal_yaw_command_rad(e)[lane], yaw[static_cast<std::size_t>(e)], tol * gmax)
+          << "lane " << lane << " engine " << e;
+      peak = std::max({peak, std::fabs(engines.gimbal_pitch_command_rad(e)[lane]),
+                       std::fabs(engines.gimbal_yaw_command_rad(e)[lane])});
+    }
+    EXPECT_LE(peak, gmax * (1.0 + 1e-12)) << lane;
+    saturated += peak > gmax * (1.0 - 1e-12);
+    if (on.size() > 1) {
+      const Eigen::Vector3d got(ax[ul], ay[ul], az[ul]);
+      EXPECT_NEAR((got - achieved).norm(), 0.0, 1e-9 * (achieved.norm() + full)) << lane;
+    }
+  }
+  EXPECT_GT(saturated, 5);            // the saturating branches were exercised
+  EXPECT_LT(saturated, kLanes - 5);   // and the unsaturated ones
 }
 
 TEST(EngineCluster, LanesAreIndependent) {

@@ -208,7 +208,7 @@ class EngineCluster {
   /// u = B^T (B B^T + lambda I)^-1 dM, computed separately for pitch/yaw and roll; saturation at
   /// +-gimbal_max_rad first scales the pitch/yaw part, then fits as much roll as remains (pitch and
   /// yaw take priority). Writes the moment the allocation predicts (small-angle model) to
-  /// `moment_achieved_B_nm` if its pointers are non-null. Scalar loop over lanes (GNC rate).
+  /// `moment_achieved_B_nm` if its pointers are non-null. Vectorised over lanes (GNC rate).
   void allocate_gimbals(const CgArrays& cg, const std::array<const double*, 3>& moment_des_B_nm,
                         const double* p_ambient_pa, const std::array<double*, 3>& moment_achieved_B_nm);
 
@@ -237,10 +237,13 @@ class EngineCluster {
   BatchState state_;
   BatchState lane_;  ///< per-lane dispersions (LaneCol)
   BatchState scratch_;
-  // Work arrays of allocate_gimbals(), sized once (n_engines_ and 2 n_engines_).
-  std::vector<double> alloc_thrust_;
-  std::vector<Eigen::Vector3d> alloc_arm_;
-  std::vector<double> alloc_u_py_, alloc_u_roll_;
+  // Per-lane work columns of allocate_gimbals() (sized once), then one thrust column per engine.
+  enum Alloc : int {
+    kAllocA, kAllocB, kAllocC, kAllocD, kAllocM0y, kAllocM0z, kAllocThrustSum, kAllocYp0, kAllocYr0, kAllocBeta,
+    kAllocGamma, kAllocQ1, kAllocQ2, kAllocOn, kAllocScalePy, kAllocScaleRoll, kAllocAchX, kAllocAchY, kAllocAchZ,
+    kNumAlloc
+  };
+  BatchState alloc_;
 };
 
 }  // namespace touchdown::core
