@@ -32,8 +32,20 @@ void attitude_control_step(const AttitudeControlGains& g, std::size_t n, double 
     const double gyro_x = wy * hz - wz * hy, gyro_y = wz * hx - wx * hz, gyro_z = wx * hy - wy * hx;
     // The aerodynamic stiffness acts on the angle of attack, not on this error, so it is handled by
     // the scheduling of wn (net stiffness I wn^2 - K > 0), not fed forward.
-    double m_y = in.i_yy_kgm2[i] * (kp * e_y - kd * wy + ki * st.integral_y_rad_s[i]) + gyro_y;
-    double m_z = in.i_zz_kgm2[i] * (kp * e_z - kd * wz + ki * st.integral_z_rad_s[i]) + gyro_z;
+    // Braking curve: the PD asks for the rate (kp / kd) e toward the command; beyond the error where
+    // that exceeds sqrt(2 f alpha |e|), alpha = M_max / I, the vehicle could not stop that rate
+    // within the error using the fraction f of its authority, and a saturated loop overshoots. The
+    // proportional term is then scaled to ask for the braking curve's rate instead (the
+    // square-root controller of time-optimal slewing, with margin 1 - f; f = 0: linear PD).
+    double fp = 1.0;
+    if (g.braking_fraction > 0.0) {
+      const double alpha = std::fmax(in.max_moment_yz_nm[i], 0.0) / i_yz;
+      const double w_linear = (kp / kd) * angle;
+      const double w_braking = std::sqrt(2.0 * g.braking_fraction * alpha * angle);
+      fp = w_linear > w_braking ? w_braking / w_linear : 1.0;
+    }
+    double m_y = in.i_yy_kgm2[i] * (fp * kp * e_y - kd * wy + ki * st.integral_y_rad_s[i]) + gyro_y;
+    double m_z = in.i_zz_kgm2[i] * (fp * kp * e_z - kd * wz + ki * st.integral_z_rad_s[i]) + gyro_z;
     // Saturate the pitch/yaw moment vector to the available authority, keeping its direction.
     const double m_max = std::fmax(in.max_moment_yz_nm[i], 0.0);
     const double m_norm = std::sqrt(m_y * m_y + m_z * m_z);

@@ -262,6 +262,7 @@ void parse_control(TomlReader& reader, const toml::table& t, ControlConfig& c) {
                {"aero_margin", &g.aero_margin, 1.0, positive, "> 0", "factor"},
                {"error_ref_deg", &g.error_ref_rad, kDegToRad, positive, "> 0 deg", "degrees"},
                {"ki_fraction", &g.ki_fraction, 1.0, non_negative, ">= 0", "fraction"},
+               {"braking_fraction", &g.braking_fraction, 1.0, [](double v) { return v >= 0 && v <= 1; }, "in [0, 1] (0: off)", "fraction"},
                {"roll_wn_radps", &g.roll_wn_radps, 1.0, positive, "> 0 rad/s", "rad/s"},
                {"descent_wn_floor_radps", &c.descent_wn_floor_radps, 1.0, positive, "> 0 rad/s", "rad/s"}});
 }

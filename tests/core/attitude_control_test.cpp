@@ -114,6 +114,50 @@ TEST(AttitudeControl, SaturatedLoopDoesNotWindUp) {
   EXPECT_LT(r.peak_overshoot_rad, 3.0 * kDeg);
 }
 
+// The landing burn's situation: one engine near minimum throttle gives alpha = M_max / I of about
+// 0.17 rad/s^2, and the loop's wn is capped by that authority at the 4 deg reference error (1.5
+// rad/s with the drone-ship mission's gains). Slews far beyond the reference error saturate the
+// gimbal for most of their length.
+TEST(AttitudeControl, BrakingCurveCutsTheOvershootOfALongSaturatedSlew) {
+  AttitudeControlGains g;
+  g.wn_floor_radps = 3.5;
+  g.error_ref_rad = 4.0 * kDeg;
+  g.ki_fraction = 0.1;
+  const double m_max = 4e6 * 0.17;
+  auto slew = [&](double fraction, double step_deg) {
+    g.braking_fraction = fraction;
+    return run_loop(g, step_deg * kDeg, m_max, 0.0, 0.0, 20.0);
+  };
+  // 45 deg: the linear PD arrives at 0.3 rad/s and overshoots by 8 deg; on the braking curve with
+  // half the authority kept for the stop, by 2.7 deg. It settles later (11 s against 7 s: the
+  // approach brakes at half the authority).
+  const LoopResult pd = slew(0.0, 45.0), braked = slew(0.5, 45.0);
+  EXPECT_GT(pd.peak_overshoot_rad, 6.0 * kDeg);
+  EXPECT_LT(braked.peak_overshoot_rad, 0.4 * pd.peak_overshoot_rad);
+  EXPECT_GT(braked.settle_time_s, 0.0);
+  EXPECT_LT(braked.settle_time_s, 12.0);
+  EXPECT_LT(braked.final_error_rad, 0.2 * kDeg);  // at 20 s, still converging (no limit cycle)
+  // 5 deg is below the curve's corner (8 f zeta^2 e_ref = 7.8 deg for an authority-capped wn): the
+  // linear response, bit for bit.
+  const LoopResult pd5 = slew(0.0, 5.0), braked5 = slew(0.5, 5.0);
+  EXPECT_EQ(braked5.peak_overshoot_rad, pd5.peak_overshoot_rad);
+  EXPECT_EQ(braked5.settle_time_s, pd5.settle_time_s);
+}
+
+TEST(AttitudeControl, BrakingCurveLeavesTheLinearRegionUnchanged) {
+  // Ample authority: the PD's rate demand stays under the braking curve, the response is the
+  // linear one bit for bit.
+  AttitudeControlGains g;
+  g.ki_fraction = 0.0;
+  g.wn_floor_radps = 1.0;
+  const LoopResult linear = run_loop(g, 10 * kDeg, 1e8, 0.0, 0.0, 15.0);
+  g.braking_fraction = 0.5;
+  const LoopResult braked = run_loop(g, 10 * kDeg, 1e8, 0.0, 0.0, 15.0);
+  EXPECT_EQ(braked.final_error_rad, linear.final_error_rad);
+  EXPECT_EQ(braked.peak_overshoot_rad, linear.peak_overshoot_rad);
+  EXPECT_EQ(braked.settle_time_s, linear.settle_time_s);
+}
+
 TEST(AttitudeControl, SchedulingOnAeroStiffnessStabilisesAnUnstableVehicle) {
   AttitudeControlGains g;
   g.wn_floor_radps = 0.3;

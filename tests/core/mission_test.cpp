@@ -77,7 +77,7 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
                            "[entry_burn]\nengines = [1, 12]\n[descent]\nzem_gain = -1.0\nwind_forecast = \"yes\"\n"
                            "[landing_burn]\nsensed_disturbance = 1\ngravity_turn_height_m = -10.0\nschedule_bounds_divert_only = 0\n"
                            "steer_percussion_point = \"yes\"\nlateral_brake_mps2 = -4.0\nlateral_brake_lag_s = -1.0\nglide_slope_deg = -1.0\n"
-                           "[navigation]\ngnss_gate_reset_fixes = 2.5\n"
+                           "[navigation]\ngnss_gate_reset_fixes = 2.5\n[control]\nbraking_fraction = 1.5\n"
                            "[run]\n[[run.step_windows]]\nfrom_s = 200.0\nuntil_s = 100.0\nstep_s = 0.03\n"
                            "[[run.step_windows]]\nfrom_s = 50.0\nuntil_s = 300.0\nstep_s = 0.04\n"
                            "[[run.step_windows]]\nfrom_s = 400.0\n[[failures]]\nengine = 3\n";
@@ -113,6 +113,9 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
     // Session 7: the navigation gate's lock-out recovery counts whole fixes.
     EXPECT_NE(what.find("navigation.gnss_gate_reset_fixes"), std::string::npos) << what;
     EXPECT_NE(what.find("an integer in [0, 1000000]"), std::string::npos) << what;
+    // Session 8: the attitude loop's braking curve takes a fraction of the authority.
+    EXPECT_NE(what.find("control.braking_fraction"), std::string::npos) << what;
+    EXPECT_NE(what.find("in [0, 1] (0: off)"), std::string::npos) << what;
     // Step windows: a step must fit the GNC period (0.03 s against 0.02 s), a window must end after
     // it starts, windows must not overlap, and every window names all three keys.
     EXPECT_NE(what.find("run.step_windows[0].step_s"), std::string::npos) << what;

@@ -18,6 +18,15 @@
 /// below a floor. Integral action is conditional (anti-windup: it integrates only while the commanded
 /// moment is not saturated, and is clamped).
 ///
+/// Braking curve (optional, AttitudeControlGains::braking_fraction f): the PD asks for the rate
+/// (kp / kd) |e| toward the command; where that exceeds sqrt(2 f alpha |e|), alpha = M_max / I, the
+/// body could not stop that rate within the error using the fraction f of its authority, and a
+/// loop saturated over a long slew overshoots. There the proportional term is scaled down to ask
+/// for the braking curve's rate (the switching curve of minimum-time control of a double
+/// integrator, e.g. Kirk, Optimal Control Theory, 1970, with the margin 1 - f). With wn capped by
+/// the authority the curve's corner is at 8 f zeta^2 e_ref (7.8 deg for f = 0.5, zeta = 0.7,
+/// e_ref = 4 deg); below it the law is the linear one.
+///
 /// The law is evaluated once per lane per control step (10-100 Hz) by plain loops written once over
 /// lanes; all inputs are arrays of length n.
 #include <cstddef>
@@ -33,6 +42,11 @@ struct AttitudeControlGains {
   double error_ref_rad = 0.1;        ///< [rad] error that may use the full control authority
   double ki_fraction = 0.1;          ///< integral gain as a fraction of wn^3 (0: no integral)
   double integral_limit_rad_s = 0.2; ///< [rad s] clamp of the integrated error
+  /// Fraction f of the pitch/yaw authority's angular acceleration alpha = max_moment_yz / I that
+  /// the approach to the command may need to stop: for errors where the PD's rate demand
+  /// (kp / kd) |e| exceeds sqrt(2 f alpha |e|), the proportional term is scaled down to that
+  /// braking curve (no overshoot when the moment saturates). 0: linear PD.
+  double braking_fraction = 0.0;
   double roll_wn_radps = 1.0;        ///< [rad/s] roll loop natural frequency
   double roll_zeta = 0.8;            ///< roll damping ratio
 };
