@@ -303,7 +303,7 @@ void EngineCluster::allocate_gimbals(const CgArrays& cg, const std::array<const 
   //   d = sum T^2 r_x^2,
   // and M0 = sum r x (T, 0, 0) = (0, sum T r_z, -sum T r_y). Its solve by the Schur complement of the
   // d block, s = a - (b^2 + c^2) / d, is the elimination LDLT with pivoting performs on it (the d
-  // pivots first); s >= the regularisation for the symmetric positive definite B B^T + lambda I.
+  // pivots first).
   double* __restrict A = alloc_.col(kAllocA);
   double* __restrict Bc = alloc_.col(kAllocB);
   double* __restrict C = alloc_.col(kAllocC);
@@ -326,7 +326,8 @@ void EngineCluster::allocate_gimbals(const CgArrays& cg, const std::array<const 
     double* __restrict te = alloc_.col(kNumAlloc + e);
 #pragma omp simd
     for (int i = 0; i < n; ++i) {
-      // thrust_n(e, i, p_ambient_pa[i]), same operations.
+      // thrust_n(e, i, p_ambient_pa[i]) with the same operations, written out with the config's
+      // scalars (a shared inline helper for both changed the records by rounding).
       const double pe_factor = pe_scales > 0.0 ? thr[i] : 1.0;
       const double t = run[i] * (1.0 - failed[i]) *
                        (thr[i] * fs[i] * c.mass_flow_max_kgps * vs[i] * c.exhaust_velocity_mps +
