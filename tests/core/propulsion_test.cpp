@@ -360,30 +360,34 @@ struct ReferenceAllocation {
 };
 ReferenceAllocation reference_allocation(const EngineClusterConfig& cfg, const std::vector<double>& thrust,
                                          const Eigen::Vector3d& p_cg, const Eigen::Vector3d& want) {
+  constexpr int kMaxEngines = 9;  // fixed sizes (a dynamic B tripped -Warray-bounds in Eigen's AVX-512 path)
   const int n = static_cast<int>(thrust.size());
+  EXPECT_LE(n, kMaxEngines);
   const double gmax = cfg.engine.gimbal_max_rad;
-  Eigen::MatrixXd B(3, 2 * n);
+  Eigen::Matrix<double, 3, 2 * kMaxEngines> B = Eigen::Matrix<double, 3, 2 * kMaxEngines>::Zero();
   Eigen::Vector3d m0 = Eigen::Vector3d::Zero();
   for (int e = 0; e < n; ++e) {
     const Eigen::Vector3d r = cfg.p_BoGimbal_B_m[static_cast<std::size_t>(e)] - p_cg;
     const double t = thrust[static_cast<std::size_t>(e)];
-    B.col(2 * e) = Eigen::Vector3d(t * r.y(), -t * r.x(), 0.0);
-    B.col(2 * e + 1) = Eigen::Vector3d(t * r.z(), 0.0, -t * r.x());
+    B(0, 2 * e) = t * r.y();  // b_pitch = T (r_y, -r_x, 0)
+    B(1, 2 * e) = -t * r.x();
+    B(0, 2 * e + 1) = t * r.z();  // b_yaw = T (r_z, 0, -r_x)
+    B(2, 2 * e + 1) = -t * r.x();
     m0 += r.cross(Eigen::Vector3d(t, 0.0, 0.0));
   }
   Eigen::Matrix3d bbt = B * B.transpose();
   bbt.diagonal().array() += 1e-15 * bbt.trace() + 1e-300;
   const Eigen::LDLT<Eigen::Matrix3d> ldlt(bbt);
   const Eigen::Vector3d dm = want - m0;
-  const Eigen::VectorXd u_py = B.transpose() * ldlt.solve(Eigen::Vector3d(0.0, dm.y(), dm.z()));
-  const Eigen::VectorXd u_roll = B.transpose() * ldlt.solve(Eigen::Vector3d(dm.x(), 0.0, 0.0));
+  const Eigen::Matrix<double, 2 * kMaxEngines, 1> u_py = B.transpose() * ldlt.solve(Eigen::Vector3d(0.0, dm.y(), dm.z()));
+  const Eigen::Matrix<double, 2 * kMaxEngines, 1> u_roll = B.transpose() * ldlt.solve(Eigen::Vector3d(dm.x(), 0.0, 0.0));
   const double peak = u_py.cwiseAbs().maxCoeff();
   const double s_py = peak > gmax ? gmax / peak : 1.0;
   double s_roll = 1.0;
   for (int j = 0; j < 2 * n; ++j)
     if (u_roll(j) != 0.0)
       s_roll = std::min(s_roll, std::max(0.0, (gmax - std::copysign(1.0, u_roll(j)) * s_py * u_py(j)) / std::fabs(u_roll(j))));
-  const Eigen::VectorXd u = s_py * u_py + s_roll * u_roll;
+  const Eigen::Matrix<double, 2 * kMaxEngines, 1> u = s_py * u_py + s_roll * u_roll;
   ReferenceAllocation out;
   for (int e = 0; e < n; ++e) {
     out.pitch.push_back(u(2 * e));
