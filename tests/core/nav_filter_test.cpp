@@ -585,6 +585,105 @@ TEST(NavFilter, RejectsFixesOlderThanItsHistory) {
   EXPECT_EQ(filter.update_gnss(fix), GnssUpdateResult::applied);
 }
 
+/// Bitwise equality of two estimates and covariances.
+bool same_bits(const NavEstimate& a, const NavMatrix& Pa, const NavEstimate& b, const NavMatrix& Pb) {
+  return a.t_s == b.t_s && a.p_EBcm_E_m == b.p_EBcm_E_m && a.v_EBcm_E_mps == b.v_EBcm_E_mps &&
+         a.q_EB.coeffs() == b.q_EB.coeffs() && a.gyro_bias_radps == b.gyro_bias_radps &&
+         a.accel_bias_mps2 == b.accel_bias_mps2 && a.w_IB_B_radps == b.w_IB_B_radps && a.f_B_mps2 == b.f_B_mps2 &&
+         a.covariance_diag == b.covariance_diag && Pa == Pb;
+}
+
+TEST(NavFilterBatch, EveryLaneEqualsItsOwnOneLaneFilterBitForBit) {
+  // 19 lanes (three blocks of 8, the last one partial), each with its own initial estimate and IMU
+  // samples; lanes sit out propagation steps and take GNSS fixes on their own schedules, one lane
+  // gets outliers that the gate rejects until its lock-out recovery takes one, one lane gets fixes
+  // too old for its history, and some steps deliver two fixes to some lanes. Every lane must stay
+  // bit for bit what a filter of its own (a batch of one lane) computes from the same inputs: a
+  // lane's numbers do not depend on the lane count, its place in the batch or the other lanes.
+  constexpr int kLanes = 19;
+  NavFilterConfig fc;
+  fc.gnss_gate_chi2 = 33.11;
+  fc.gnss_gate_reset_fixes = 3;
+  std::vector<NavInitialEstimate> init(kLanes);
+  NavFilterBatch batch(fc, kLanes);
+  std::vector<NavFilter> alone;
+  alone.reserve(kLanes);
+  for (int l = 0; l < kLanes; ++l) {
+    const Truth truth;
+    NavInitialEstimate& ie = init[static_cast<std::size_t>(l)];
+    ie.p_EBcm_E_m = truth.p_E_m + Vec3(10.0 * l, -3.0 * l, 1.0);
+    ie.v_EBcm_E_mps = truth.v_E_mps + Vec3(0.1 * l, 0.0, -0.05 * l);
+    ie.q_EB = (exp_quat(Vec3(1e-3 * l, -2e-3, 5e-4 * l)) * truth.q_EB).normalized();
+    ie.sigma_gyro_bias_radps = Vec3::Constant(fc.imu.gyro_bias_sigma_radps());
+    ie.sigma_accel_bias_mps2 = Vec3::Constant(fc.imu.accel_bias_sigma_mps2());
+    batch.reset(l, ie);
+    alone.emplace_back(fc, ie);
+  }
+  std::vector<ImuSample> samples(kLanes);
+  std::vector<std::uint8_t> active(kLanes);
+  std::vector<GnssFix> fixes(kLanes);
+  std::vector<const GnssFix*> ptr(kLanes);
+  std::vector<GnssUpdateResult> results(kLanes);
+  int n_updates = 0, n_gated = 0, n_resets = 0, n_too_old = 0;
+  for (int k = 1; k <= 400; ++k) {
+    const double t = k * kDt_s;
+    for (int l = 0; l < kLanes; ++l) {
+      const std::size_t ul = static_cast<std::size_t>(l);
+      active[ul] = (k + 3 * l) % 11 != 0 ? 1 : 0;
+      samples[ul].t_s = t;
+      samples[ul].f_B_mps2 = profile_f_B_mps2(t) + Vec3(0.01 * l, 0.0, -0.002 * l);
+      samples[ul].w_IB_B_radps = profile_w_IB_B_radps(t) + Vec3(0.0, 1e-4 * l, 0.0);
+      if (active[ul]) alone[ul].propagate(samples[ul], kDt_s);
+    }
+    batch.propagate(samples.data(), active.data(), kDt_s);
+    const int rounds = k % 20 == 0 ? 2 : 1;
+    for (int round = 0; round < rounds; ++round) {
+      for (int l = 0; l < kLanes; ++l) {
+        const std::size_t ul = static_cast<std::size_t>(l);
+        ptr[ul] = nullptr;
+        if ((k + l) % 10 != 0 && !(round == 1 && l % 3 == 0)) continue;
+        const NavEstimate& e = alone[ul].estimate();
+        GnssFix& fix = fixes[ul];
+        fix.t_valid_s = e.t_s - (l == 4 ? 5.0 : 0.03);  // lane 4: older than the history
+        fix.p_EBcm_E_m = e.p_EBcm_E_m + Vec3(0.5 * std::sin(0.1 * k + l), -0.3, 0.2);
+        if (l == 11 && k < 200) fix.p_EBcm_E_m += Vec3(500.0, 0.0, 0.0);  // outliers on lane 11
+        fix.v_EBcm_E_mps = e.v_EBcm_E_mps + Vec3(0.01, -0.02 * std::cos(0.2 * k), 0.0);
+        fix.R_p_E_m2 = Mat3::Identity() * (1.0 + 0.1 * l);
+        fix.R_p_E_m2(0, 1) = fix.R_p_E_m2(1, 0) = 0.2;
+        fix.sigma_v_mps = 0.05 + 0.001 * l;
+        ptr[ul] = &fix;
+      }
+      batch.update_gnss(ptr.data(), results.data());
+      for (int l = 0; l < kLanes; ++l) {
+        const std::size_t ul = static_cast<std::size_t>(l);
+        if (ptr[ul] == nullptr) {
+          EXPECT_EQ(results[ul], GnssUpdateResult::ignored);
+          continue;
+        }
+        const GnssUpdateResult expected = alone[ul].update_gnss(*ptr[ul]);
+        ASSERT_EQ(results[ul], expected) << "lane " << l << " step " << k;
+        ++n_updates;
+        n_gated += expected == GnssUpdateResult::gated ? 1 : 0;
+        n_resets += expected == GnssUpdateResult::reset ? 1 : 0;
+        n_too_old += expected == GnssUpdateResult::too_old ? 1 : 0;
+      }
+    }
+    for (int l = 0; l < kLanes; ++l) {
+      const std::size_t ul = static_cast<std::size_t>(l);
+      ASSERT_TRUE(same_bits(batch.estimate(l), batch.covariance(l), alone[ul].estimate(), alone[ul].covariance()))
+          << "lane " << l << " step " << k;
+      ASSERT_EQ(batch.last_innovation_nis(l), alone[ul].last_innovation_nis()) << l;
+    }
+  }
+  // The schedule exercised what it was meant to.
+  EXPECT_GT(n_updates, 600);
+  EXPECT_GT(n_gated, 5);
+  EXPECT_GT(n_resets, 0);
+  EXPECT_GT(n_too_old, 20);
+  EXPECT_EQ(batch.gate_resets(11), alone[11].gate_resets());
+  EXPECT_EQ(batch.updates_rejected(4), alone[4].updates_rejected());
+}
+
 TEST(NavFilter, ParsesModeAndRejectsUnknownNames) {
   EXPECT_EQ(parse_nav_mode("filter", "x"), NavMode::filter);
   EXPECT_EQ(parse_nav_mode("perfect", "x"), NavMode::perfect);
