@@ -174,7 +174,15 @@ struct MissionBatch::Impl {
   std::vector<std::shared_ptr<const NormalSource>> noise;
   std::vector<std::unique_ptr<ImuModel>> imu;
   std::vector<std::unique_ptr<GnssReceiver>> gnss;
-  std::vector<std::unique_ptr<NavFilter>> nav;
+  /// Navigation filter of every lane (one batch over lanes, core/nav_filter.h) and its per-step
+  /// inputs: IMU samples, which lanes propagate, the GNSS fixes each lane polled this step.
+  std::unique_ptr<NavFilterBatch> nav;
+  std::vector<ImuSample> nav_samples;
+  std::vector<std::uint8_t> nav_active;
+  std::vector<std::array<GnssFix, kGnssMaxPendingFixes>> nav_fixes;
+  std::vector<int> nav_fix_count;
+  std::vector<const GnssFix*> nav_fix_ptr;
+  std::vector<GnssUpdateResult> nav_fix_result;
 
   // Per-lane GNC state.
   std::vector<MissionPhase> phase;
@@ -420,7 +428,12 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   noise.resize(unp);
   imu.resize(unp);
   gnss.resize(unp);
-  nav.resize(unp);
+  nav_samples.assign(unp, ImuSample{});
+  nav_active.assign(unp, 0);
+  nav_fixes.resize(unp);
+  nav_fix_count.assign(unp, 0);
+  nav_fix_ptr.assign(unp, nullptr);
+  nav_fix_result.assign(unp, GnssUpdateResult::ignored);
 
   // Initial state: on the pad, upright (body x up), body z toward the launch azimuth's opposite
   // side so that the pitch kick is a rotation about body y; at rest relative to the Earth.
@@ -501,7 +514,8 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
     ie.q_EB = Quat(x.at(kQw, i), x.at(kQx, i), x.at(kQy, i), x.at(kQz, i));
     ie.sigma_gyro_bias_radps = Vec3::Constant(gyro_sigma);
     ie.sigma_accel_bias_mps2 = Vec3::Constant(accel_sigma);
-    nav[ui] = std::make_unique<NavFilter>(fc, ie);
+    if (!nav) nav = std::make_unique<NavFilterBatch>(fc, np);  // fc is the same for every lane
+    nav->reset(i, ie);
 
     if (i < n && !options.record_trajectory.empty() && options.record_trajectory[ui]) {
       traj[ui] = std::make_unique<TrajectoryRecorder>(mission_columns(n_engines, n_fins));
@@ -524,7 +538,7 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
     ie.q_EB = Quat(x.at(kQw, i), x.at(kQx, i), x.at(kQy, i), x.at(kQz, i));
     ie.sigma_gyro_bias_radps = Vec3::Constant(gyro_sigma);
     ie.sigma_accel_bias_mps2 = Vec3::Constant(accel_sigma);
-    nav[static_cast<std::size_t>(i)] = std::make_unique<NavFilter>(nav[static_cast<std::size_t>(i)]->config(), ie);
+    nav->reset(i, ie);
   }
 }
 
@@ -590,9 +604,15 @@ void MissionBatch::Impl::compute_loads(double h) {
 }
 
 void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
+  // Sensors lane by lane, then the navigation filter of all lanes at once (propagation, then the
+  // GNSS fixes each lane's receiver delivered, in their order: a lane's sequence is the one a
+  // filter of its own would see).
+  const bool perfect = m.navigation.mode == NavMode::perfect;
   for (int i = 0; i < n; ++i) {
     const std::size_t ui = static_cast<std::size_t>(i);
+    nav_active[ui] = 0;
     if (phase[ui] == MissionPhase::finished) continue;
+    nav_active[ui] = 1;
     const Vec3 p(x.at(kPx, i), x.at(kPy, i), x.at(kPz, i));
     const Vec3 v(x.at(kVx, i), x.at(kVy, i), x.at(kVz, i));
     const Quat q = Quat(x.at(kQw, i), x.at(kQx, i), x.at(kQy, i), x.at(kQz, i)).normalized();
@@ -603,8 +623,7 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
       const Vec3 g_E = gravitation_E(dyn->model().gravity, p) + Vec3(omega * omega * p.x(), omega * omega * p.y(), 0.0);
       f_B = -(q.conjugate() * g_E);
     }
-    NavFilter& filter = *nav[ui];
-    if (m.navigation.mode == NavMode::perfect) {
+    if (perfect) {
       NavTruth truth;
       truth.t_s = t;
       truth.p_EBcm_E_m = p;
@@ -612,45 +631,64 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
       truth.q_EB = q;
       truth.w_IB_B_radps = w;
       truth.f_B_mps2 = f_B;
-      filter.set_truth(truth);
-    } else {
-      // The IMU samples at its own rate 1/h_imu (h = substeps h_imu): over a coarse step the mean
-      // of its samples is the measurement over the step (white noise N / sqrt(h), biases averaged).
-      // The specific force is this step's (the loads are held over the step; the last derivative
-      // evaluation has this step's thrust). The angular rate is a state that moves within the step:
-      // each gyro sample sees it interpolated linearly between the step's start and end (the mean
-      // is the trapezoid rule). The end value alone puts the gyro h/2 ahead of the body, an
-      // attitude error of (change of rate) x h/2 that no longer cancels when the step changes
-      // during a rotation: a flip ending inside the 0.1 s coast window left 0.07 deg, which the
-      // 4 g entry burn turned into a 290 m navigation error (default campaign run 41, session 6).
-      const double h_imu = h / substeps;
-      Vec3& w0 = imu_prev_w_B[ui];
-      if (!w0.allFinite()) w0 = w;
-      const auto w_at = [&](int j) { return (w0 + ((j + 0.5) / substeps) * (w - w0)).eval(); };
-      ImuSample sample = imu[ui]->measure(t - h, f_B, w_at(0));
-      for (int j = 1; j < substeps; ++j) {
-        const ImuSample more = imu[ui]->measure(t - h + j * h_imu, f_B, w_at(j));
-        sample.f_B_mps2 += more.f_B_mps2;
-        sample.w_IB_B_radps += more.w_IB_B_radps;
-      }
-      if (substeps > 1) {
-        sample.f_B_mps2 /= substeps;
-        sample.w_IB_B_radps /= substeps;
-      }
-      w0 = w;
-      filter.propagate(sample, h);
-      gnss[ui]->observe(t, p, v);
-      GnssFix fix;
-      while (gnss[ui]->poll(t, fix)) {
-        if (filter.update_gnss(fix) == GnssUpdateResult::reset) {
-          std::ostringstream note;
-          note.setf(std::ios::fixed);
-          note.precision(2);
-          note << "t = " << t << " s: navigation: " << m.navigation.gnss_gate_reset_fixes
-               << " GNSS fixes in a row rejected by the gate; position and velocity covariance raised, fix applied";
-          rec[ui].event_notes.push_back(note.str());
-        }
-      }
+      nav->set_truth(i, truth);
+      continue;
+    }
+    // The IMU samples at its own rate 1/h_imu (h = substeps h_imu): over a coarse step the mean
+    // of its samples is the measurement over the step (white noise N / sqrt(h), biases averaged).
+    // The specific force is this step's (the loads are held over the step; the last derivative
+    // evaluation has this step's thrust). The angular rate is a state that moves within the step:
+    // each gyro sample sees it interpolated linearly between the step's start and end (the mean
+    // is the trapezoid rule). The end value alone puts the gyro h/2 ahead of the body, an
+    // attitude error of (change of rate) x h/2 that no longer cancels when the step changes
+    // during a rotation: a flip ending inside the 0.1 s coast window left 0.07 deg, which the
+    // 4 g entry burn turned into a 290 m navigation error (default campaign run 41, session 6).
+    const double h_imu = h / substeps;
+    Vec3& w0 = imu_prev_w_B[ui];
+    if (!w0.allFinite()) w0 = w;
+    const auto w_at = [&](int j) { return (w0 + ((j + 0.5) / substeps) * (w - w0)).eval(); };
+    ImuSample sample = imu[ui]->measure(t - h, f_B, w_at(0));
+    for (int j = 1; j < substeps; ++j) {
+      const ImuSample more = imu[ui]->measure(t - h + j * h_imu, f_B, w_at(j));
+      sample.f_B_mps2 += more.f_B_mps2;
+      sample.w_IB_B_radps += more.w_IB_B_radps;
+    }
+    if (substeps > 1) {
+      sample.f_B_mps2 /= substeps;
+      sample.w_IB_B_radps /= substeps;
+    }
+    w0 = w;
+    nav_samples[ui] = sample;
+  }
+  if (perfect) return;
+  nav->propagate(nav_samples.data(), nav_active.data(), h);
+  int most_fixes = 0;
+  for (int i = 0; i < n; ++i) {
+    const std::size_t ui = static_cast<std::size_t>(i);
+    nav_fix_count[ui] = 0;
+    if (!nav_active[ui]) continue;
+    const Vec3 p(x.at(kPx, i), x.at(kPy, i), x.at(kPz, i));
+    const Vec3 v(x.at(kVx, i), x.at(kVy, i), x.at(kVz, i));
+    gnss[ui]->observe(t, p, v);
+    int& count = nav_fix_count[ui];
+    while (count < kGnssMaxPendingFixes && gnss[ui]->poll(t, nav_fixes[ui][static_cast<std::size_t>(count)])) ++count;
+    most_fixes = std::max(most_fixes, count);
+  }
+  for (int k = 0; k < most_fixes; ++k) {
+    for (int i = 0; i < np; ++i) {
+      const std::size_t ui = static_cast<std::size_t>(i);
+      nav_fix_ptr[ui] = i < n && k < nav_fix_count[ui] ? &nav_fixes[ui][static_cast<std::size_t>(k)] : nullptr;
+    }
+    nav->update_gnss(nav_fix_ptr.data(), nav_fix_result.data());
+    for (int i = 0; i < n; ++i) {
+      const std::size_t ui = static_cast<std::size_t>(i);
+      if (nav_fix_ptr[ui] == nullptr || nav_fix_result[ui] != GnssUpdateResult::reset) continue;
+      std::ostringstream note;
+      note.setf(std::ios::fixed);
+      note.precision(2);
+      note << "t = " << t << " s: navigation: " << m.navigation.gnss_gate_reset_fixes
+           << " GNSS fixes in a row rejected by the gate; position and velocity covariance raised, fix applied";
+      rec[ui].event_notes.push_back(note.str());
     }
   }
 }
@@ -844,7 +882,7 @@ void MissionBatch::Impl::finish(int i, double t, Outcome outcome, const std::str
   r.propellant_left_kg = mass->lox_kg()[i] + mass->rp1_kg()[i];
   r.rcs_gas_left_kg = rcs->propellant_kg()[i];
   const Vec3 p(x.at(kPx, i), x.at(kPy, i), x.at(kPz, i));
-  r.nav_error_at_touchdown_m = (nav[ui]->estimate().p_EBcm_E_m - p).norm();
+  r.nav_error_at_touchdown_m = (nav->estimate(i).p_EBcm_E_m - p).norm();
   phase[ui] = MissionPhase::finished;
   active[ui] = 0;
   for (int e = 0; e < n_engines; ++e) engines->ignition_command(e)[i] = 0.0;
@@ -1125,7 +1163,7 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
   MissionPhase& ph = phase[ui];
   if (ph == MissionPhase::finished) return;
   const VehicleConfig& veh = m.vehicle();
-  const NavEstimate& est = nav[ui]->estimate();
+  const NavEstimate& est = nav->estimate(i);
   const Vec3 p = est.p_EBcm_E_m, v = est.v_EBcm_E_mps;
   const Mat3 R_EB = est.q_EB.normalized().toRotationMatrix();
   const Mat3 R_BE = R_EB.transpose();
@@ -1861,7 +1899,7 @@ void MissionBatch::Impl::record_row(int i, double t) {
   row.push_back(lateral_cmd[ui]);
   const Vec3 p_G = R_EG.transpose() * (p_E - p_deck_E[ui]);
   row.insert(row.end(), {p_G.x(), p_G.y(), -p_G.z()});
-  const NavEstimate& est = nav[ui]->estimate();
+  const NavEstimate& est = nav->estimate(i);
   row.push_back((est.p_EBcm_E_m - p_E).norm());
   row.push_back((est.v_EBcm_E_mps - v_E).norm());
   row.push_back(attitude_error_E_rad(q_EB, est.q_EB).norm() * kRadToDeg);
