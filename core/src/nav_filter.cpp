@@ -341,7 +341,6 @@ void NavFilterBatch::propagate(const ImuSample* samples, const std::uint8_t* act
     if (!active[l]) continue;
     Lane& ln = lanes_[static_cast<std::size_t>(l)];
     ln.estimate.t_s += dt_s;
-    ln.have_last_imu = true;
     ln.propagated = true;
     refresh_estimate(l);
     push_history(ln);

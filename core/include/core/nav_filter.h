@@ -230,7 +230,6 @@ class NavFilterBatch {
   /// Everything of a lane that is not vectorised over lanes.
   struct Lane {
     NavEstimate estimate;                ///< copy of the lane arrays (refresh_estimate) for the lane's readers
-    bool have_last_imu = false;
     bool propagated = false;             ///< transition_matrix() is the identity until the first propagate
     /// Past estimates less the sum of the corrections applied up to their time (history_at adds the
     /// sum up to now back: each entry then carries every later correction without being rewritten).
@@ -299,7 +298,8 @@ class NavFilterBatch {
   Mat3 phi_vv_ = Mat3::Identity();     ///< I - 2 dt [w_IE]x
   Mat3 phi_aa_ = Mat3::Identity();     ///< I - dt [w_IE]x
   std::vector<Lane> lanes_;
-  // Lane arrays (element-major, w_ lanes each). 15x15 matrices column-major: element (r, c) at c * 15 + r.
+  // Lane arrays (LaneArrays: block-major, w_ lanes). 15x15 matrices column-major: element (r, c) at
+  // index c * 15 + r; 6x6 and 15x6 ones likewise (el6, el15x6 in nav_filter.cpp).
   /// Nominal state of the lanes: p_E 0-2, v_E 3-5, q_EB (w, x, y, z) 6-9, gyro bias 10-12, accel bias 13-15.
   static constexpr int kXp = 0, kXv = 3, kXq = 6, kXbg = 10, kXba = 13, kXCount = 16;
   LaneArrays x_;
