@@ -138,6 +138,20 @@ std::vector<ColumnSpec> mission_columns(int n_engines, int n_fins) {
 // Engine internals
 // -------------------------------------------------------------------------------------------------
 
+namespace {
+
+/// Indices of CA, CN and Cm in the vehicle's body table (-1 where absent), looked up once per batch:
+/// the GNC below asks for them several times per lane and step, and a name search per call was 1 %
+/// of a campaign's CPU (string compares).
+struct BodyCoefficients {
+  int ca = -1, cn = -1, cm = -1;
+};
+BodyCoefficients body_coefficients(const aerodb::AeroTable& table) {
+  return {table.coefficient_index("CA"), table.coefficient_index("CN"), table.coefficient_index("Cm")};
+}
+
+}  // namespace
+
 struct MissionBatch::Impl {
   MissionConfig m;
   std::vector<LaneInputs> in;
@@ -177,6 +191,7 @@ struct MissionBatch::Impl {
   /// Navigation filter of every lane (one batch over lanes, core/nav_filter.h) and its per-step
   /// inputs: IMU samples, which lanes propagate, the GNSS fixes each lane polled this step.
   std::unique_ptr<NavFilterBatch> nav;
+  BodyCoefficients body_ix;  ///< CA, CN, Cm of the vehicle's aero table (set in the constructor)
   std::vector<ImuSample> nav_samples;
   std::vector<std::uint8_t> nav_active;
   std::vector<std::array<GnssFix, kGnssMaxPendingFixes>> nav_fixes;
@@ -313,6 +328,7 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   if (!v.has_engines || !v.has_mass_model || !v.has_rcs || !v.aero_table)
     throw InputError(m.source_file + ": vehicle '" + v.name +
                      "' cannot fly a mission: it needs [engines], [rcs], a mass model and an [aero] database");
+  body_ix = body_coefficients(*v.aero_table);
   earth = m.environment.earth;
   ellipsoid = earth.shape == EarthShape::sphere ? FastEllipsoid::from_a_f(earth.sphere_radius_m, 0.0)
                                                 : FastEllipsoid::from_a_f(wgs84::kA_m, wgs84::kF);
@@ -1114,11 +1130,11 @@ namespace {
 
 /// Body-axis pitching-moment slope about the CG [N m / rad] at the total angle of attack
 /// `alpha_t_rad` from two table lookups (positive: statically unstable), for the gain schedule.
-double aero_stiffness_nmprad(const aerodb::AeroTable& table, double mach, double alpha_t_rad, double qbar_pa,
-                             double cg_x_m) {
+double aero_stiffness_nmprad(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach,
+                             double alpha_t_rad, double qbar_pa, double cg_x_m) {
   const aerodb::AeroMetadata& md = table.metadata();
-  const int i_cn = table.coefficient_index("CN");
-  const int i_cm = table.coefficient_index("Cm");
+  const int i_cn = ix.cn;
+  const int i_cm = ix.cm;
   if (i_cn < 0 || i_cm < 0 || !md.mrp_B_m) return 0.0;
   std::array<double, aerodb::AeroTable::kMaxCoefficients> a{}, b{};
   const double d = 0.03;
@@ -1134,11 +1150,11 @@ double aero_stiffness_nmprad(const aerodb::AeroTable& table, double mach, double
 /// [N m] Aerodynamic moment about the CG, body axes, of the body (without fins) for the velocity
 /// relative to the air `v_air_B` [m/s], as the derivative computes it for an axisymmetric table
 /// (core/rigid_body.h): the attitude controller's feedforward term.
-Vec3 body_aero_moment_B_nm(const aerodb::AeroTable& table, double mach, const Vec3& v_air_B, double qbar_pa,
-                           const Vec3& cg_B_m) {
+Vec3 body_aero_moment_B_nm(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach, const Vec3& v_air_B,
+                           double qbar_pa, const Vec3& cg_B_m) {
   const aerodb::AeroMetadata& md = table.metadata();
-  const int i_ca = table.coefficient_index("CA"), i_cn = table.coefficient_index("CN");
-  const int i_cm = table.coefficient_index("Cm");
+  const int i_ca = ix.ca, i_cn = ix.cn;
+  const int i_cm = ix.cm;
   const double speed = v_air_B.norm();
   if (i_ca < 0 || i_cn < 0 || i_cm < 0 || !md.mrp_B_m || speed < 1.0 || qbar_pa <= 0.0) return Vec3::Zero();
   const double cross = std::hypot(v_air_B.y(), v_air_B.z());
@@ -1797,7 +1813,7 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       // 600-900 m is 9-10 deg instead of 20-22 and the gimbal no longer saturates there, but the
       // runs that saturated still touch down hard, faster (less divert), and no other run changes
       // (mission_phases.md, session 5).
-      return body_aero_moment_B_nm(*veh.aero_table, mach_air, airspeed * v_air_B, qbar_air, cg).norm() <= budget;
+      return body_aero_moment_B_nm(*veh.aero_table, body_ix, mach_air, airspeed * v_air_B, qbar_air, cg).norm() <= budget;
     };
     // Warm start from the lane's previous step (the cone moves by a degree or so per step): one or
     // two evaluations narrow the bracket, two instead of five in the common case. Where the moment
@@ -1839,12 +1855,12 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
   // crossflow on the 41 m body.
   {
     const Vec3 m_aero =
-        rcs_hold ? Vec3::Zero() : body_aero_moment_B_nm(*veh.aero_table, mach_air, R_BE * v_air, qbar_air, cg);
+        rcs_hold ? Vec3::Zero() : body_aero_moment_B_nm(*veh.aero_table, body_ix, mach_air, R_BE * v_air, qbar_air, cg);
     ff_x[ui] = 0.0;
     ff_y[ui] = -m_aero.y();
     ff_z[ui] = -m_aero.z();
     const double alpha_t = std::acos(clamp((R_BE * unit_or(v_air, v_hat)).x(), -1.0, 1.0));
-    stiffness[ui] = qbar_air > 100.0 ? std::max(0.0, aero_stiffness_nmprad(*veh.aero_table, mach_air, alpha_t, qbar_air, cg.x()))
+    stiffness[ui] = qbar_air > 100.0 ? std::max(0.0, aero_stiffness_nmprad(*veh.aero_table, body_ix, mach_air, alpha_t, qbar_air, cg.x()))
                                      : 0.0;
   }
   if (rcs_hold) {
