@@ -192,6 +192,8 @@ struct MissionBatch::Impl {
   /// inputs: IMU samples, which lanes propagate, the GNSS fixes each lane polled this step.
   std::unique_ptr<NavFilterBatch> nav;
   BodyCoefficients body_ix;  ///< CA, CN, Cm of the vehicle's aero table (set in the constructor)
+  double gimbal_sin_max = 0.0;              ///< sin of the engines' gimbal limit
+  std::vector<double> engine_roll_arm_m;    ///< [m] distance of each gimbal point from the body x axis
   std::vector<ImuSample> nav_samples;
   std::vector<std::uint8_t> nav_active;
   std::vector<std::array<GnssFix, kGnssMaxPendingFixes>> nav_fixes;
@@ -329,6 +331,8 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
     throw InputError(m.source_file + ": vehicle '" + v.name +
                      "' cannot fly a mission: it needs [engines], [rcs], a mass model and an [aero] database");
   body_ix = body_coefficients(*v.aero_table);
+  gimbal_sin_max = std::sin(v.engines.engine.gimbal_max_rad);
+  for (const Vec3& g : v.engines.p_BoGimbal_B_m) engine_roll_arm_m.push_back(std::hypot(g.y(), g.z()));
   earth = m.environment.earth;
   ellipsoid = earth.shape == EarthShape::sphere ? FastEllipsoid::from_a_f(earth.sphere_radius_m, 0.0)
                                                 : FastEllipsoid::from_a_f(wgs84::kA_m, wgs84::kF);
@@ -1779,14 +1783,14 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
   }
 
   // Control authority: engines (gimbal) when they steer, grid fins when deployed.
-  const double sin_max = std::sin(veh.engines.engine.gimbal_max_rad);
+  const double sin_max = gimbal_sin_max;
   double eng_yz = 0, eng_x = 0;
   for (int e = 0; e < n_engines; ++e) {
     if (engines->ignition_command(e)[i] < 0.5 || engines->failed(e)[i] > 0.5) continue;
     const double te = engines->thrust_n(e, i, pres_pa);
     const Vec3& g = veh.engines.p_BoGimbal_B_m[static_cast<std::size_t>(e)];
     eng_yz += std::max(te, 0.0) * sin_max * std::fabs(g.x() - cg.x());
-    eng_x += std::max(te, 0.0) * sin_max * std::hypot(g.y(), g.z());
+    eng_x += std::max(te, 0.0) * sin_max * engine_roll_arm_m[static_cast<std::size_t>(e)];
   }
   const bool fins_out = fins_active[ui] != 0;
   const double fin_yz = fins_out ? fin_auth_yz[ui] : 0.0, fin_x = fins_out ? fin_auth_x[ui] : 0.0;
