@@ -127,7 +127,12 @@ NavFilterBatch::NavFilterBatch(const NavFilterConfig& config, int n_lanes) : con
   lanes_.resize(static_cast<std::size_t>(n_));
   const std::size_t w = static_cast<std::size_t>(w_);
   x_.assign(kXCount, w, 0.0);
-  for (int l = 0; l < w_; ++l) at_lane(x_, kXq, l) = 1.0;  // padding lanes: unit quaternion
+  // Lanes not yet reset and padding lanes: a point on the equator at rest, unit attitude, so that
+  // the mechanisation they run (its result discarded) stays finite.
+  for (int l = 0; l < w_; ++l) {
+    at_lane(x_, kXp, l) = wgs84::kA_m;
+    at_lane(x_, kXq, l) = 1.0;
+  }
   imu_.assign(6, w, 0.0);
   last_imu_.assign(7, w, 0.0);
   P_.assign(kN * kN, w, 0.0);
@@ -636,7 +641,11 @@ void NavFilterBatch::update_gnss(const GnssFix* const* fixes, GnssUpdateResult* 
   for (int l = 0; l < n_; ++l) any_use = any_use || use_[static_cast<std::size_t>(l)] != 0.0;
   if (!any_use) return;
 
-  for (int b = 0; b < w_; b += kB) update_block(b);
+  for (int b = 0; b < w_; b += kB) {  // blocks without a lane taking a fix keep their P as it is
+    bool block_in_use = false;
+    for (int l = b; l < b + kB; ++l) block_in_use = block_in_use || use_[static_cast<std::size_t>(l)] != 0.0;
+    if (block_in_use) update_block(b);
+  }
 
   // Injection (file comment) and the same correction for the stored history, lane by lane.
   for (int l = 0; l < n_; ++l) {
@@ -689,12 +698,8 @@ void NavFilterBatch::update_block(int b) {
   }
   V8 y[6];
   for (int j = 0; j < 6; ++j) y[j] = load8(blk(y_, j, b));
-  const V8 zero = V8{} * 0.0;
-  V8 in_use;
-  {
-    const V8 u = load8(use);
-    in_use = u;
-  }
+  const V8 zero = {};
+  const V8 in_use = load8(use);
   for (int r = 0; r < kN; ++r) {
     // K(r, :) = P(r, 0:6) S^-1: z L^T = P(r, 0:6) forward, then k L = z backward.
     V8 k[6];
