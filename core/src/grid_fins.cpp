@@ -309,99 +309,169 @@ GridFins::FinFlow GridFins::fin_flow(int fin, int lane, const CgArrays& cg, cons
   return f;
 }
 
-Eigen::Vector3d GridFins::fin_moment(const FinFlow& f, double delta, Eigen::Vector3d* dmoment) const {
-  const aerodb::AeroTable& t = *config_.table;
-  const double alpha = wrap_pi(simd_math::atan2(-f.v_t, -f.v_x) + delta);  // alpha = alpha_0 + delta
-  const auto ica = static_cast<std::size_t>(i_ca_), icn = static_cast<std::size_t>(i_cn_);
-  std::array<double, 2> c{}, lo{}, hi{};
-  t.lookup_one(f.mach, alpha, 0.0, c, aerodb::OutOfRange::kClamp);
+Eigen::Vector3d GridFins::moment_from(const FinFlow& f, double delta, double ca, double cn) {
   double sn, cs;
   simd_math::sincos(delta, sn, cs);
-  const double f_x = f.k * (c[ica] * cs + c[icn] * sn);
-  const double f_t = f.k * (c[icn] * cs - c[ica] * sn);
+  const double f_x = f.k * (ca * cs + cn * sn);
+  const double f_t = f.k * (cn * cs - ca * sn);
   const Eigen::Vector3d force = Eigen::Vector3d(f_x, 0.0, 0.0) + f_t * f.e_t;
-  if (dmoment) {
-    t.lookup_one(f.mach, wrap_pi(alpha - kSlopeStep_rad), 0.0, lo, aerodb::OutOfRange::kClamp);
-    t.lookup_one(f.mach, wrap_pi(alpha + kSlopeStep_rad), 0.0, hi, aerodb::OutOfRange::kClamp);
-    const double dca = (hi[ica] - lo[ica]) / (2 * kSlopeStep_rad);
-    const double dcn = (hi[icn] - lo[icn]) / (2 * kSlopeStep_rad);
-    const double df_x = f.k * (dca * cs - c[ica] * sn + dcn * sn + c[icn] * cs);
-    const double df_t = f.k * (dcn * cs - c[icn] * sn - dca * sn - c[ica] * cs);
-    *dmoment = f.r.cross(Eigen::Vector3d(df_x, 0.0, 0.0) + df_t * f.e_t);
-  }
   return f.r.cross(force);
 }
 
+Eigen::Vector3d GridFins::dmoment_from(const FinFlow& f, double delta, double ca, double cn, double ca_lo, double cn_lo,
+                                       double ca_hi, double cn_hi) {
+  double sn, cs;
+  simd_math::sincos(delta, sn, cs);
+  const double dca = (ca_hi - ca_lo) / (2 * kSlopeStep_rad);
+  const double dcn = (cn_hi - cn_lo) / (2 * kSlopeStep_rad);
+  const double df_x = f.k * (dca * cs - ca * sn + dcn * sn + cn * cs);
+  const double df_t = f.k * (dcn * cs - cn * sn - dca * sn - ca * cs);
+  return f.r.cross(Eigen::Vector3d(df_x, 0.0, 0.0) + df_t * f.e_t);
+}
+
+void GridFins::GncScratch::reserve_queries(std::size_t n) {
+  if (q_alpha.size() >= n) return;
+  for (auto* v : {&q_mach, &q_alpha, &q_beta, &q_ca, &q_cn}) v->assign(n, 0.0);
+}
+
+void GridFins::lookup_queries(GncScratch& s, std::size_t n) const {
+  if (n == 0) return;
+  std::array<double*, 2> out{};
+  out[static_cast<std::size_t>(i_ca_)] = s.q_ca.data();
+  out[static_cast<std::size_t>(i_cn_)] = s.q_cn.data();
+  config_.table->lookup(n, s.q_mach.data(), s.q_alpha.data(), s.q_beta.data(), nullptr, out, aerodb::OutOfRange::kClamp);
+}
+
+namespace {
+
+// The lanes of [0, n) whose mask entry is non-zero (all without a mask).
+void active_lanes(int n, const std::uint8_t* lane_mask, std::vector<int>& lanes) {
+  lanes.clear();
+  for (int i = 0; i < n; ++i)
+    if (!lane_mask || lane_mask[i]) lanes.push_back(i);
+}
+
+}  // namespace
+
+// allocate() and control_authority() below run their algebra lane by lane and gather every
+// pass's table lookups over the active lanes into one batched call (one query at a time, the
+// lookups were ~70 % of their cost: up to 124 per lane per GNC step). A lane's results depend only
+// on its own inputs (tests/core/grid_fins_test.cpp checks each lane of a mixed, masked batch
+// against a batch of that lane alone, bit for bit). The batched lookup returns the bits of the
+// one-query lookup; against the former one-function-per-query code the moments differ in the last
+// bits (the compiler contracts the split arithmetic differently): 2000 runs at seeds 606 and 707
+// land the same counts (docs/campaign_runner.md, session 10).
 void GridFins::allocate(const CgArrays& cg, const std::array<const double*, 3>& moment_des_B_nm,
                         const std::array<const double*, 3>& v_air_B_mps, const double* density_kgpm3, const double* mach,
                         const std::array<double*, 3>& moment_achieved_B_nm, const std::array<const double*, 3>& w_B_radps,
                         const std::uint8_t* lane_mask) {
   const int nf = n_fins();
+  const auto unf = static_cast<std::size_t>(nf);
   const bool want_achieved = moment_achieved_B_nm[0] || moment_achieved_B_nm[1] || moment_achieved_B_nm[2];
   const double dmax = config_.deflection_max_rad;
-  std::array<FinFlow, kMaxGridFins> flow;
-  std::array<Eigen::Vector3d, kMaxGridFins> b;
-  std::array<double, kMaxGridFins> delta{}, u_py{}, u_roll{};
+  GncScratch& s = gnc_;
   for (int i = 0; i < n_padded(); ++i) {
     if (lane_mask && !lane_mask[i]) {
       for (int k = 0; k < nf; ++k) col(kCommand, k)[i] = 0.0;
       for (std::size_t a = 0; a < 3; ++a)
         if (moment_achieved_B_nm[a] != nullptr) moment_achieved_B_nm[a][i] = 0.0;
-      continue;
     }
+  }
+  active_lanes(n_padded(), lane_mask, s.lanes);
+  const std::size_t nl = s.lanes.size();
+  if (nl == 0) return;
+  s.flow.resize(nl * unf);
+  s.alpha0.resize(nl * unf);
+  s.work.resize(nl * unf);  // deflections
+  s.flag.assign(nl, 1);     // still iterating
+  s.reserve_queries(nl * unf * 3);
+  double* delta = s.work.data();
+  for (std::size_t l = 0; l < nl; ++l) {
+    const int i = s.lanes[l];
     for (int k = 0; k < nf; ++k) {
-      const auto uk = static_cast<std::size_t>(k);
-      flow[uk] = fin_flow(k, i, cg, v_air_B_mps, density_kgpm3, mach, w_B_radps);
-      delta[uk] = std::clamp(col(kDeflection, k)[i], -dmax, dmax);
+      const std::size_t j = l * unf + static_cast<std::size_t>(k);
+      s.flow[j] = fin_flow(k, i, cg, v_air_B_mps, density_kgpm3, mach, w_B_radps);
+      s.alpha0[j] = simd_math::atan2(-s.flow[j].v_t, -s.flow[j].v_x);
+      delta[j] = std::clamp(col(kDeflection, k)[i], -dmax, dmax);
     }
-    const Eigen::Vector3d m_des(moment_des_B_nm[0][i], moment_des_B_nm[1][i], moment_des_B_nm[2][i]);
-    for (int iter = 0; iter < kAllocationIterations; ++iter) {
+  }
+  std::array<Eigen::Vector3d, kMaxGridFins> b;
+  std::array<double, kMaxGridFins> u_py{}, u_roll{};
+  for (int iter = 0; iter < kAllocationIterations; ++iter) {
+    // Queries: incidence at the current deflection and -+ the slope step, lanes still iterating.
+    std::size_t nq = 0;
+    for (std::size_t l = 0; l < nl; ++l) {
+      if (!s.flag[l]) continue;
+      for (std::size_t k = 0; k < unf; ++k) {
+        const std::size_t j = l * unf + k;
+        const double alpha = wrap_pi(s.alpha0[j] + delta[j]);
+        s.q_alpha[nq] = alpha;
+        s.q_alpha[nq + 1] = wrap_pi(alpha - kSlopeStep_rad);
+        s.q_alpha[nq + 2] = wrap_pi(alpha + kSlopeStep_rad);
+        s.q_mach[nq] = s.q_mach[nq + 1] = s.q_mach[nq + 2] = s.flow[j].mach;
+        nq += 3;
+      }
+    }
+    if (nq == 0) break;
+    lookup_queries(s, nq);
+    std::size_t q = 0;
+    for (std::size_t l = 0; l < nl; ++l) {
+      if (!s.flag[l]) continue;
+      const int i = s.lanes[l];
+      double* d = delta + l * unf;
+      const FinFlow* flow = s.flow.data() + l * unf;
       // Affine model about the current deflections: M ~ m0 + sum_k b_k delta_k.
       Eigen::Vector3d m0 = Eigen::Vector3d::Zero();
       Eigen::Matrix3d bbt = Eigen::Matrix3d::Zero();
-      for (int k = 0; k < nf; ++k) {
-        const auto uk = static_cast<std::size_t>(k);
-        m0 += fin_moment(flow[uk], delta[uk], &b[uk]) - b[uk] * delta[uk];
-        bbt += b[uk] * b[uk].transpose();
+      for (std::size_t k = 0; k < unf; ++k, q += 3) {
+        b[k] = dmoment_from(flow[k], d[k], s.q_ca[q], s.q_cn[q], s.q_ca[q + 1], s.q_cn[q + 1], s.q_ca[q + 2], s.q_cn[q + 2]);
+        m0 += moment_from(flow[k], d[k], s.q_ca[q], s.q_cn[q]) - b[k] * d[k];
+        bbt += b[k] * b[k].transpose();
       }
       const double trace = bbt.trace();
       if (!(trace > 0) || !std::isfinite(trace)) {  // no authority (stowed, no flow) or a bad input
-        for (int k = 0; k < nf; ++k) delta[static_cast<std::size_t>(k)] = 0.0;
-        break;
+        for (std::size_t k = 0; k < unf; ++k) d[k] = 0.0;
+        s.flag[l] = 0;
+        continue;
       }
       bbt.diagonal().array() += kRelativeRegularisation * trace;
       const Eigen::LDLT<Eigen::Matrix3d> ldlt(bbt);
+      const Eigen::Vector3d m_des(moment_des_B_nm[0][i], moment_des_B_nm[1][i], moment_des_B_nm[2][i]);
       const Eigen::Vector3d dm = m_des - m0;
       const Eigen::Vector3d y_py = ldlt.solve(Eigen::Vector3d(0.0, dm.y(), dm.z()));
       const Eigen::Vector3d y_roll = ldlt.solve(Eigen::Vector3d(dm.x(), 0.0, 0.0));
       // Pitch/yaw first: scale its pattern into the limits; roll gets the remaining travel.
       double scale_py = 1.0;
-      for (int k = 0; k < nf; ++k) {
-        const auto uk = static_cast<std::size_t>(k);
-        u_py[uk] = b[uk].dot(y_py);
-        u_roll[uk] = b[uk].dot(y_roll);
-        if (std::fabs(u_py[uk]) > dmax) scale_py = std::min(scale_py, dmax / std::fabs(u_py[uk]));
+      for (std::size_t k = 0; k < unf; ++k) {
+        u_py[k] = b[k].dot(y_py);
+        u_roll[k] = b[k].dot(y_roll);
+        if (std::fabs(u_py[k]) > dmax) scale_py = std::min(scale_py, dmax / std::fabs(u_py[k]));
       }
       double scale_roll = 1.0;
-      for (int k = 0; k < nf; ++k) {
-        const auto uk = static_cast<std::size_t>(k);
-        if (u_roll[uk] == 0.0) continue;
-        const double room = dmax - std::copysign(1.0, u_roll[uk]) * scale_py * u_py[uk];
-        scale_roll = std::min(scale_roll, std::max(0.0, room / std::fabs(u_roll[uk])));
+      for (std::size_t k = 0; k < unf; ++k) {
+        if (u_roll[k] == 0.0) continue;
+        const double room = dmax - std::copysign(1.0, u_roll[k]) * scale_py * u_py[k];
+        scale_roll = std::min(scale_roll, std::max(0.0, room / std::fabs(u_roll[k])));
       }
-      for (int k = 0; k < nf; ++k) {
-        const auto uk = static_cast<std::size_t>(k);
-        delta[uk] = std::clamp(scale_py * u_py[uk] + scale_roll * u_roll[uk], -dmax, dmax);
-      }
+      for (std::size_t k = 0; k < unf; ++k) d[k] = std::clamp(scale_py * u_py[k] + scale_roll * u_roll[k], -dmax, dmax);
     }
+  }
+  for (std::size_t l = 0; l < nl; ++l)
+    for (int k = 0; k < nf; ++k) col(kCommand, k)[s.lanes[l]] = delta[l * unf + static_cast<std::size_t>(k)];
+  if (!want_achieved) return;
+  for (std::size_t j = 0; j < nl * unf; ++j) {
+    s.q_alpha[j] = wrap_pi(s.alpha0[j] + delta[j]);
+    s.q_mach[j] = s.flow[j].mach;
+  }
+  lookup_queries(s, nl * unf);
+  for (std::size_t l = 0; l < nl; ++l) {
     Eigen::Vector3d achieved = Eigen::Vector3d::Zero();
-    for (int k = 0; k < nf; ++k) {
-      const auto uk = static_cast<std::size_t>(k);
-      col(kCommand, k)[i] = delta[uk];
-      if (want_achieved) achieved += fin_moment(flow[uk], delta[uk], nullptr);
+    for (std::size_t k = 0; k < unf; ++k) {
+      const std::size_t j = l * unf + k;
+      achieved += moment_from(s.flow[j], delta[j], s.q_ca[j], s.q_cn[j]);
     }
     for (std::size_t a = 0; a < 3; ++a)
-      if (moment_achieved_B_nm[a] != nullptr) moment_achieved_B_nm[a][i] = achieved(static_cast<int>(a));
+      if (moment_achieved_B_nm[a] != nullptr) moment_achieved_B_nm[a][s.lanes[l]] = achieved(static_cast<int>(a));
   }
 }
 
@@ -411,61 +481,113 @@ void GridFins::control_authority(const CgArrays& cg, const std::array<const doub
                                  const std::uint8_t* lane_mask) const {
   TOUCHDOWN_CHECK(max_moment_yz_nm != nullptr);
   const int nf = n_fins();
+  const auto unf = static_cast<std::size_t>(nf);
   const double dmax = config_.deflection_max_rad;
   // Pitch/yaw directions sampled over half a turn (the capacity is symmetric under M -> -M): the
   // X layout's capacity region is a diamond, smallest along the diagonals, and other layouts have
-  // their own weakest directions; 8 samples find it within cos(11.25 deg) = 0.98.
+  // their own weakest directions; 8 samples find it within cos(11.25 deg) = 0.98. Axis kDirections
+  // is roll.
   constexpr int kDirections = 8;
-  std::array<FinFlow, kMaxGridFins> flow;
-  std::array<Eigen::Vector3d, kMaxGridFins> b;
+  constexpr std::size_t kAxes = kDirections + 1;
+  GncScratch& s = gnc_;
   for (int i = 0; i < n_padded(); ++i) {
-    if (lane_mask && !lane_mask[i]) {
-      max_moment_yz_nm[i] = 0.0;
-      if (max_moment_x_nm) max_moment_x_nm[i] = 0.0;
-      continue;
+    max_moment_yz_nm[i] = 0.0;
+    if (max_moment_x_nm) max_moment_x_nm[i] = 0.0;
+  }
+  active_lanes(n_padded(), lane_mask, s.lanes);
+  const std::size_t nl = s.lanes.size();
+  if (nl == 0) return;
+  s.flow.resize(nl * unf);
+  s.alpha0.resize(nl * unf);
+  s.work.resize(nl * kAxes * unf);  // saturated pattern per lane slot, axis and fin
+  s.flag.assign(nl * kAxes, 0);     // per lane slot and axis: the pattern exists (largest > 0)
+  s.reserve_queries(nl * unf * std::max<std::size_t>(3, 2 * kAxes));
+  // Pass 1: flows; the incidence at zero deflection and -+ the slope step.
+  for (std::size_t l = 0; l < nl; ++l) {
+    for (std::size_t k = 0; k < unf; ++k) {
+      const std::size_t j = l * unf + k;
+      s.flow[j] = fin_flow(static_cast<int>(k), s.lanes[l], cg, v_air_B_mps, density_kgpm3, mach, w_B_radps);
+      s.alpha0[j] = simd_math::atan2(-s.flow[j].v_t, -s.flow[j].v_x);
+      const double alpha = wrap_pi(s.alpha0[j] + 0.0);
+      s.q_alpha[3 * j] = alpha;
+      s.q_alpha[3 * j + 1] = wrap_pi(alpha - kSlopeStep_rad);
+      s.q_alpha[3 * j + 2] = wrap_pi(alpha + kSlopeStep_rad);
+      s.q_mach[3 * j] = s.q_mach[3 * j + 1] = s.q_mach[3 * j + 2] = s.flow[j].mach;
     }
+  }
+  lookup_queries(s, 3 * nl * unf);
+  // Pass 2: per lane the effectiveness b_k, and per axis the saturated minimum-norm pattern.
+  std::array<Eigen::Vector3d, kMaxGridFins> b;
+  for (std::size_t l = 0; l < nl; ++l) {
     Eigen::Matrix3d bbt = Eigen::Matrix3d::Zero();
-    for (int k = 0; k < nf; ++k) {
-      const auto uk = static_cast<std::size_t>(k);
-      flow[uk] = fin_flow(k, i, cg, v_air_B_mps, density_kgpm3, mach, w_B_radps);
-      fin_moment(flow[uk], 0.0, &b[uk]);
-      bbt += b[uk] * b[uk].transpose();
+    for (std::size_t k = 0; k < unf; ++k) {
+      const std::size_t q = 3 * (l * unf + k);
+      b[k] = dmoment_from(s.flow[l * unf + k], 0.0, s.q_ca[q], s.q_cn[q], s.q_ca[q + 1], s.q_cn[q + 1], s.q_ca[q + 2],
+                          s.q_cn[q + 2]);
+      bbt += b[k] * b[k].transpose();
     }
-    double yz = 0.0, roll = 0.0;
     const double trace = bbt.trace();
-    if (trace > 0 && std::isfinite(trace)) {
-      bbt.diagonal().array() += kRelativeRegularisation * trace;
-      const Eigen::LDLT<Eigen::Matrix3d> ldlt(bbt);
-      // Moment along unit `axis` of the saturated minimum-norm pattern for `axis`: half the
-      // difference of the table-model moments at the pattern and its negative.
-      auto capacity = [&](const Eigen::Vector3d& axis) {
-        const Eigen::Vector3d y = ldlt.solve(axis);
-        std::array<double, kMaxGridFins> u{};
-        double largest = 0;
-        for (int k = 0; k < nf; ++k) {
-          const auto uk = static_cast<std::size_t>(k);
-          u[uk] = b[uk].dot(y);
-          largest = std::max(largest, std::fabs(u[uk]));
-        }
-        if (!(largest > 0)) return 0.0;
-        Eigen::Vector3d plus = Eigen::Vector3d::Zero(), minus = Eigen::Vector3d::Zero();
-        for (int k = 0; k < nf; ++k) {
-          const auto uk = static_cast<std::size_t>(k);
-          const double d = dmax * u[uk] / largest;
-          plus += fin_moment(flow[uk], d, nullptr);
-          minus += fin_moment(flow[uk], -d, nullptr);
-        }
-        return std::fabs((plus - minus).dot(axis)) / 2;
-      };
-      yz = std::numeric_limits<double>::infinity();
-      for (int j = 0; j < kDirections; ++j) {
-        const double theta = kPi * j / kDirections;
-        yz = std::min(yz, capacity(Eigen::Vector3d(0.0, std::cos(theta), std::sin(theta))));
+    if (!(trace > 0) || !std::isfinite(trace)) continue;  // no authority: every axis flagged 0
+    bbt.diagonal().array() += kRelativeRegularisation * trace;
+    const Eigen::LDLT<Eigen::Matrix3d> ldlt(bbt);
+    for (std::size_t a = 0; a < kAxes; ++a) {
+      const double theta = kPi * static_cast<double>(a) / kDirections;
+      const Eigen::Vector3d axis =
+          a < kDirections ? Eigen::Vector3d(0.0, std::cos(theta), std::sin(theta)) : Eigen::Vector3d::UnitX();
+      const Eigen::Vector3d y = ldlt.solve(axis);
+      std::array<double, kMaxGridFins> u{};
+      double largest = 0;
+      for (std::size_t k = 0; k < unf; ++k) {
+        u[k] = b[k].dot(y);
+        largest = std::max(largest, std::fabs(u[k]));
       }
-      roll = capacity(Eigen::Vector3d::UnitX());
+      if (!(largest > 0)) continue;
+      s.flag[l * kAxes + a] = 1;
+      for (std::size_t k = 0; k < unf; ++k) s.work[(l * kAxes + a) * unf + k] = dmax * u[k] / largest;
     }
-    max_moment_yz_nm[i] = yz;
-    if (max_moment_x_nm) max_moment_x_nm[i] = roll;
+  }
+  // Pass 3: the table-model moments at each pattern and its negative.
+  std::size_t nq = 0;
+  for (std::size_t la = 0; la < nl * kAxes; ++la) {
+    if (!s.flag[la]) continue;
+    const std::size_t l = la / kAxes;
+    for (std::size_t k = 0; k < unf; ++k) {
+      const double d = s.work[la * unf + k];
+      const std::size_t j = l * unf + k;
+      s.q_alpha[nq] = wrap_pi(s.alpha0[j] + d);
+      s.q_alpha[nq + 1] = wrap_pi(s.alpha0[j] + -d);
+      s.q_mach[nq] = s.q_mach[nq + 1] = s.flow[j].mach;
+      nq += 2;
+    }
+  }
+  lookup_queries(s, nq);
+  std::size_t q = 0;
+  for (std::size_t l = 0; l < nl; ++l) {
+    // A lane without authority (no pattern on any axis) keeps the zeros written above.
+    bool any = false;
+    for (std::size_t a = 0; a < kAxes; ++a) any = any || s.flag[l * kAxes + a];
+    double yz = std::numeric_limits<double>::infinity(), roll = 0.0;
+    for (std::size_t a = 0; a < kAxes; ++a) {
+      double capacity = 0.0;
+      if (s.flag[l * kAxes + a]) {
+        const double theta = kPi * static_cast<double>(a) / kDirections;
+        const Eigen::Vector3d axis =
+            a < kDirections ? Eigen::Vector3d(0.0, std::cos(theta), std::sin(theta)) : Eigen::Vector3d::UnitX();
+        Eigen::Vector3d plus = Eigen::Vector3d::Zero(), minus = Eigen::Vector3d::Zero();
+        for (std::size_t k = 0; k < unf; ++k, q += 2) {
+          const double d = s.work[(l * kAxes + a) * unf + k];
+          const FinFlow& f = s.flow[l * unf + k];
+          plus += moment_from(f, d, s.q_ca[q], s.q_cn[q]);
+          minus += moment_from(f, -d, s.q_ca[q + 1], s.q_cn[q + 1]);
+        }
+        capacity = std::fabs((plus - minus).dot(axis)) / 2;
+      }
+      if (a < kDirections) yz = std::min(yz, capacity);
+      else roll = capacity;
+    }
+    const int i = s.lanes[l];
+    max_moment_yz_nm[i] = any ? yz : 0.0;
+    if (max_moment_x_nm) max_moment_x_nm[i] = any ? roll : 0.0;
   }
 }
 

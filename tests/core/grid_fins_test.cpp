@@ -389,6 +389,78 @@ TEST(GridFinAllocation, LaneMaskSkipsLanesWithoutChangingTheOthers) {
   for (int i = 0; i < np; ++i) EXPECT_EQ(s.commands(i), full) << i;
 }
 
+TEST(GridFinAllocation, EveryLaneOfAMixedMaskedBatchEqualsItsOwnBatchOfOneBitForBit) {
+  // allocate() and control_authority() gather each pass's table lookups over the active lanes
+  // into one batched call: a slot or offset slip would hand a lane another lane's coefficients.
+  // 19 lanes (two SIMD blocks and a remainder), each with its own flow, CG, rates, deployed
+  // fraction and deflections; some masked off, some stowed (no authority), one in a supersonic
+  // crossflow, one where the incidence wraps through +-180 deg.
+  constexpr int kLanes = 19;
+  GridFins fins(default_config(), kLanes);
+  const int np = fins.n_padded();
+  Flow f(np, {-200.0, 0.0, 0.0}, 0.6, 0.6);
+  std::vector<double> mx(static_cast<std::size_t>(np)), my(mx.size()), mz(mx.size());
+  std::vector<std::uint8_t> mask(mx.size(), 0);
+  std::vector<std::vector<double>> d0(kLanes);
+  std::vector<double> fraction(kLanes);
+  for (int i = 0; i < kLanes; ++i) {
+    const auto ui = static_cast<std::size_t>(i);
+    const double s = static_cast<double>(i) / kLanes;
+    f.vx[ui] = -(40.0 + 400.0 * s);
+    f.vy[ui] = 30.0 * std::sin(3.0 * i);
+    f.vz[ui] = 25.0 * std::cos(2.0 * i);
+    f.rho[ui] = 0.2 + 1.0 * s;
+    f.mach[ui] = 0.15 + 1.6 * s;
+    f.cgx[ui] = 12.0 + 10.0 * s;
+    f.cgy[ui] = 0.02 * std::sin(1.0 * i);
+    f.wx[ui] = 0.05 * std::cos(1.5 * i);
+    f.wy[ui] = 0.1 * std::sin(2.5 * i);
+    f.wz[ui] = -0.08 * std::cos(0.7 * i);
+    mx[ui] = 2e4 * std::sin(0.9 * i);
+    my[ui] = 3e5 * std::cos(1.3 * i);
+    mz[ui] = -2.5e5 * std::sin(1.7 * i);
+    mask[ui] = (i % 5 == 3) ? 0 : 1;
+    fraction[ui] = (i % 7 == 4) ? 0.0 : (i % 3 == 0 ? 1.0 : 0.6);
+    d0[ui] = {0.1 * std::sin(1.0 * i), -0.15 * std::cos(2.0 * i), 0.2 * std::sin(0.5 * i), 0.05};
+    fins.set_state(i, fraction[ui], d0[ui].data());
+  }
+  f.vx[11] = 30.0;  // flow from the nose side: incidences near +-180 deg
+  const std::array<const double*, 3> m_des = {mx.data(), my.data(), mz.data()};
+  std::vector<double> ax(mx.size(), -1.0), ay(ax), az(ax), yz(ax), x(ax);
+  fins.control_authority(f.cg(), f.v(), f.rho.data(), f.mach.data(), yz.data(), x.data(), f.w(), mask.data());
+  fins.allocate(f.cg(), m_des, f.v(), f.rho.data(), f.mach.data(), {ax.data(), ay.data(), az.data()}, f.w(), mask.data());
+  int with_authority = 0;
+  for (int i = 0; i < kLanes; ++i) {
+    const auto ui = static_cast<std::size_t>(i);
+    GridFins one(default_config(), 1);
+    one.set_state(0, fraction[ui], d0[ui].data());
+    Flow g(one.n_padded(), {f.vx[ui], f.vy[ui], f.vz[ui]}, f.rho[ui], f.mach[ui], {f.cgx[ui], f.cgy[ui], f.cgz[ui]},
+           {f.wx[ui], f.wy[ui], f.wz[ui]});
+    std::vector<double> gx(g.vx.size(), mx[ui]), gy(g.vx.size(), my[ui]), gz(g.vx.size(), mz[ui]);
+    std::vector<double> bx(g.vx.size()), by(bx), bz(bx), byz(bx), bxr(bx);
+    std::vector<std::uint8_t> gmask(g.vx.size(), 0);
+    gmask[0] = mask[ui];
+    one.control_authority(g.cg(), g.v(), g.rho.data(), g.mach.data(), byz.data(), bxr.data(), g.w(), gmask.data());
+    one.allocate(g.cg(), {gx.data(), gy.data(), gz.data()}, g.v(), g.rho.data(), g.mach.data(), {bx.data(), by.data(), bz.data()},
+                 g.w(), gmask.data());
+    EXPECT_EQ(yz[ui], byz[0]) << "lane " << i;
+    EXPECT_EQ(x[ui], bxr[0]) << "lane " << i;
+    EXPECT_EQ(ax[ui], bx[0]) << "lane " << i;
+    EXPECT_EQ(ay[ui], by[0]) << "lane " << i;
+    EXPECT_EQ(az[ui], bz[0]) << "lane " << i;
+    for (int k = 0; k < fins.n_fins(); ++k) EXPECT_EQ(fins.deflection_command_rad(k)[i], one.deflection_command_rad(k)[0]) << i << " " << k;
+    const bool off = mask[ui] == 0 || fraction[ui] == 0.0;
+    if (off) {
+      EXPECT_EQ(yz[ui], 0.0) << i;
+      EXPECT_EQ(ax[ui], 0.0) << i;
+    } else {
+      EXPECT_GT(yz[ui], 0.0) << i;
+      ++with_authority;
+    }
+  }
+  EXPECT_GE(with_authority, 10);
+}
+
 TEST(GridFins, LanesAreIndependent) {
   GridFins fins(default_config(), 3);
   const std::vector<double> d0 = {1 * kDeg, 2 * kDeg, 3 * kDeg, 4 * kDeg}, d2 = {-5 * kDeg, 0, 5 * kDeg, 0};

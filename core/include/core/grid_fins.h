@@ -40,15 +40,18 @@
 ///
 /// Time stepping as EngineCluster: add_loads() uses the states at the start of a step (held over
 /// the step), advance() moves them to its end. add_loads() and advance() are branch-free loops over
-/// lanes; allocate() and control_authority() are scalar loops (GNC rate).
+/// lanes; allocate() and control_authority() run their per-lane algebra lane by lane (GNC rate) and
+/// batch each pass's table lookups over all lanes.
 #include <Eigen/Core>
 #include <toml++/toml.h>
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "aerodb/aero_table.h"
 #include "core/batch_state.h"
@@ -202,9 +205,27 @@ class GridFins {
   };
   FinFlow fin_flow(int fin, int lane, const CgArrays& cg, const std::array<const double*, 3>& v_air_B_mps,
                    const double* density_kgpm3, const double* mach, const std::array<const double*, 3>& w_B_radps) const;
-  /// Moment of one fin about the CG at deflection `delta` and, if `dmoment` is non-null, its
-  /// derivative with respect to delta (table slope by central differences).
-  Eigen::Vector3d fin_moment(const FinFlow& f, double delta, Eigen::Vector3d* dmoment) const;
+  /// Moment of one fin about the CG at deflection `delta` from CA, CN at its incidence
+  /// wrap_pi(atan2(-v_t, -v_x) + delta), and the moment's derivative with respect to delta from
+  /// CA, CN at that incidence and at the incidence -+ the slope step (table slope by central
+  /// differences). The coefficients come from batched table lookups (lookup_queries).
+  static Eigen::Vector3d moment_from(const FinFlow& f, double delta, double ca, double cn);
+  static Eigen::Vector3d dmoment_from(const FinFlow& f, double delta, double ca, double cn, double ca_lo, double cn_lo,
+                                      double ca_hi, double cn_hi);
+
+  /// Work arrays of allocate() and control_authority(): per active lane and fin the flow, and
+  /// the incidence queries of a pass, looked up in one batched call of the table.
+  struct GncScratch {
+    std::vector<int> lanes;          ///< active lanes of the call
+    std::vector<FinFlow> flow;       ///< [lane slot * nf + fin]
+    std::vector<double> alpha0;      ///< [rad] atan2(-v_t, -v_x) per lane slot and fin
+    std::vector<double> q_mach, q_alpha, q_beta, q_ca, q_cn;  ///< batched queries and results
+    std::vector<double> work;        ///< per-pass values (deflections, patterns)
+    std::vector<std::uint8_t> flag;  ///< per-lane-slot state of the pass
+    void reserve_queries(std::size_t n);
+  };
+  /// Looks up q_mach/q_alpha[0..n) into q_ca/q_cn (clamped, beta 0).
+  void lookup_queries(GncScratch& s, std::size_t n) const;
 
   GridFinConfig config_;
   int i_ca_ = 0, i_cn_ = 0;
@@ -213,6 +234,7 @@ class GridFins {
   BatchState lane_;     ///< per lane: deploy command, deployed fraction
   BatchState scratch_;  ///< per-lane work arrays of add_loads() and advance()
   long clamped_queries_ = 0;
+  mutable GncScratch gnc_;  ///< allocate() / control_authority() work arrays (not shared across threads)
 };
 
 }  // namespace touchdown::core
