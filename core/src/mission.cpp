@@ -787,34 +787,51 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
   bool landing = with_landing_burn && lit_throttle >= 0.0;
   const double k_drag = drag_scale[static_cast<std::size_t>(i)];
   const WindProfile* wind = forecast_wind[static_cast<std::size_t>(i)];
-  auto accel = [&](const Vec3& p, const Vec3& v, double mass_kg, bool burn, double& alt) {
-    double sl, cl, so, co;
-    fast_geodetic(ellipsoid, p.x(), p.y(), p.z(), sl, cl, so, co, alt);
-    Vec3 v_air = v;
+  // The environment at a point (geodesy, forecast-relative airflow, US76, gravitation with the
+  // rotating frame's terms and drag): computed once per point and reused for the thrust variants
+  // at the start of a step; the end of a step is the start of the next, so its geodesy is kept.
+  struct PointEnv {
+    double alt = 0;
+    Vec3 v_air = Vec3::Zero();
+    Vec3 a_coast = Vec3::Zero();  // gravitation + Coriolis/centrifugal + drag
+    double speed = 0, airspeed = 0;
+  };
+  auto env_at = [&](const Vec3& p, const Vec3& v, double mass_kg, double sl, double cl, double so, double co, double alt) {
+    PointEnv e;
+    e.alt = alt;
+    e.v_air = v;
     if (wind) {
-      v_air -= ned_to_E(sl, cl, so, co, wind->at(alt));
+      e.v_air -= ned_to_E(sl, cl, so, co, wind->at(alt));
     }
     double temp_k, pres_pa, rho, a_sound;
     us76_table().view().eval(std::clamp(alt, kUs76MinAltitude_m, kUs76MaxAltitude_m), temp_k, pres_pa, rho, a_sound);
     if (m.environment.atmosphere == AtmosphereChoice::vacuum) rho = 0.0;
-    const double speed = v.norm();
+    e.speed = v.norm();
     Vec3 a = gravitation_E(dyn->model().gravity, p);
     a += Vec3(2.0 * omega * v.y() + omega * omega * p.x(), -2.0 * omega * v.x() + omega * omega * p.y(), 0.0);
-    const double airspeed = v_air.norm();
-    a -= 0.5 * rho * k_drag * drag_area_m2(airspeed / a_sound) * airspeed / mass_kg * v_air;
-    if (burn && speed > 1.0) a -= entry_thrust / mass_kg * v / speed;
+    e.airspeed = e.v_air.norm();
+    a -= 0.5 * rho * k_drag * drag_area_m2(e.airspeed / a_sound) * e.airspeed / mass_kg * e.v_air;
+    e.a_coast = a;
+    return e;
+  };
+  auto accel_from = [&](const PointEnv& e, const Vec3& v, double mass_kg, bool burn) {
+    Vec3 a = e.a_coast;
+    if (burn && e.speed > 1.0) a -= entry_thrust / mass_kg * v / e.speed;
     // The landing burn's thrust against the forecast-relative airflow: the booster flies inside the
     // holdable cone around it (engine first, statically stable), so in a 10 m/s head wind its
     // thrust brakes the ground speed harder than a burn against the Earth-relative velocity.
-    if (landing && airspeed > 1e-3) a -= landing_thrust / mass_kg * v_air / airspeed;
+    if (landing && e.airspeed > 1e-3) a -= landing_thrust / mass_kg * e.v_air / e.airspeed;
     return a;
   };
   double t = 0;
   double h = h_coast;
+  double g_sl, g_cl, g_so, g_co, g_alt;  // geodesy of s.p_E_m
+  fast_geodetic(ellipsoid, s.p_E_m.x(), s.p_E_m.y(), s.p_E_m.z(), g_sl, g_cl, g_so, g_co, g_alt);
   for (int k = 0; k < 4000; ++k) {
     h = h_coast;
-    double alt0;
-    const Vec3 a0 = accel(s.p_E_m, s.v_E_mps, s.mass_kg, false, alt0);
+    const PointEnv e0 = env_at(s.p_E_m, s.v_E_mps, s.mass_kg, g_sl, g_cl, g_so, g_co, g_alt);
+    const double alt0 = e0.alt;
+    const Vec3 a0 = accel_from(e0, s.v_E_mps, s.mass_kg, false);
     if (with_landing_burn) {
       const double sink = -s.v_E_mps.dot(s.p_E_m.normalized());
       const double height = alt0 - stop_alt;
@@ -852,17 +869,19 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
     }
     if (with_landing_burn && alt0 - stop_alt < 6000.0) hs = std::min(hs, 0.25);
     h = hs;
-    const Vec3 a0b = burn || landing ? accel(s.p_E_m, s.v_E_mps, s.mass_kg, burn, alt0) : a0;
+    const Vec3 a0b = burn || landing ? accel_from(e0, s.v_E_mps, s.mass_kg, burn) : a0;
     const double flow = (burn ? entry_flow : 0.0) + (landing ? landing_flow : 0.0);
     const Vec3 p_mid = s.p_E_m + 0.5 * h * s.v_E_mps;
     const Vec3 v_mid = s.v_E_mps + 0.5 * h * a0b;
     const double m_mid = s.mass_kg - 0.5 * h * flow;
-    double alt_mid;
-    const Vec3 a_mid = accel(p_mid, v_mid, m_mid, burn, alt_mid);
+    double m_sl, m_cl, m_so, m_co, alt_mid;
+    fast_geodetic(ellipsoid, p_mid.x(), p_mid.y(), p_mid.z(), m_sl, m_cl, m_so, m_co, alt_mid);
+    const Vec3 a_mid = accel_from(env_at(p_mid, v_mid, m_mid, m_sl, m_cl, m_so, m_co, alt_mid), v_mid, m_mid, burn);
     const Vec3 p_next = s.p_E_m + h * v_mid;
     const Vec3 v_next = s.v_E_mps + h * a_mid;
-    double sl, cl, so, co, alt_next;
-    fast_geodetic(ellipsoid, p_next.x(), p_next.y(), p_next.z(), sl, cl, so, co, alt_next);
+    double alt_next;
+    fast_geodetic(ellipsoid, p_next.x(), p_next.y(), p_next.z(), g_sl, g_cl, g_so, g_co, alt_next);
+    g_alt = alt_next;
     if (burn) {
       burn_t += h;
       entry_burned_kg += h * entry_flow;
