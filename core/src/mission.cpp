@@ -300,6 +300,7 @@ struct MissionBatch::Impl {
   void gnc(double t, double h_gnc);
   void gnc_lane(int i, double t, double h_gnc);
   void rcs_phase_plane(int i, const Vec3& d_B, bool roll_only, const Vec3& w_B);
+  void rcs_pitch_yaw_assist(int i, double excess_y_nm, double excess_z_nm);
   void check_end(int i, double t);
   void finish(int i, double t, Outcome outcome, const std::string& reason);
   void event(int i, MissionEvent e, double t, const std::string& note = "");
@@ -1017,6 +1018,23 @@ void MissionBatch::Impl::check_end(int i, double t) {
 // Guidance and control
 // -------------------------------------------------------------------------------------------------
 
+void MissionBatch::Impl::rcs_pitch_yaw_assist(int i, double excess_y_nm, double excess_z_nm) {
+  // Fire each thruster whose pitch/yaw moment about the CG is within 60 deg of the excess the
+  // gimbal cannot give, once the excess is a quarter of one thruster's moment (no chatter on
+  // rounding). The opposed pairs on the +-y (+-z) blocks give pure pitch (yaw): the roll phase
+  // plane's own firings are kept.
+  const Vec3 cg(dyn->cg_B_m(0)[i], dyn->cg_B_m(1)[i], dyn->cg_B_m(2)[i]);
+  const RcsConfig& rc = rcs->config();
+  const double excess = std::hypot(excess_y_nm, excess_z_nm);
+  for (std::size_t j = 0; j < rc.thrusters.size(); ++j) {
+    const Vec3 mj = (rc.thrusters[j].p_BoThruster_B_m - cg).cross(rc.thrusters[j].direction_B * rc.thrust_n);
+    const double myz = std::hypot(mj.y(), mj.z());
+    if (!(myz > 0.0) || excess < 0.25 * myz) continue;
+    const double cosine = (mj.y() * excess_y_nm + mj.z() * excess_z_nm) / (myz * excess);
+    if (cosine > 0.5) rcs->command(static_cast<int>(j))[i] = 1.0;
+  }
+}
+
 void MissionBatch::Impl::rcs_phase_plane(int i, const Vec3& d_B, bool roll_only, const Vec3& w_B) {
   // Per axis: commanded rate w_cmd = clamp(theta / k, +-slew), zero inside the attitude deadband;
   // fire when the rate error leaves the rate deadband (phase-plane switching logic with a
@@ -1130,6 +1148,10 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
     eng_mx[ui] = eng ? (split ? mom_x[ui] : mx) : 0.0;
     eng_my[ui] = eng ? (split ? k_eng * mom_y[ui] : my) : 0.0;
     eng_mz[ui] = eng ? (split ? k_eng * mom_z[ui] : mz) : 0.0;
+    if (m.landing_burn.rcs_pitch_yaw_assist && eng && phase[ui] == MissionPhase::landing_burn) {
+      const double wanted = std::hypot(my, mz), cap = eng_auth_yz[ui];
+      if (wanted > cap && wanted > 0.0) rcs_pitch_yaw_assist(i, my * (1.0 - cap / wanted), mz * (1.0 - cap / wanted));
+    }
     if (fins && phase[ui] != MissionPhase::finished) {
       fin_mx[ui] = !eng ? mx : 0.0;
       fin_my[ui] = !eng ? my : (split ? ff_y[ui] + (1.0 - k_eng) * mom_y[ui] : 0.0);

@@ -213,13 +213,15 @@ void parse_landing(TomlReader& reader, const toml::table& t, LandingBurnConfig& 
                {"lateral_min_tgo_s", &g.lateral_min_tgo_s, 1.0, positive, "> 0 s", "seconds"},
                {"lateral_brake_mps2", &g.lateral_brake_mps2, 1.0, non_negative, ">= 0 m/s^2 (0: off)", "m/s^2"},
                {"lateral_brake_lag_s", &g.lateral_brake_lag_s, 1.0, non_negative, ">= 0 s", "seconds"}},
-              {"sensed_disturbance", "schedule_bounds_divert_only", "steer_percussion_point"});
+              {"sensed_disturbance", "schedule_bounds_divert_only", "steer_percussion_point", "rcs_pitch_yaw_assist"});
   if (const auto on = reader.boolean(t, "landing_burn", "sensed_disturbance", Need::optional, "true or false"))
     l.sensed_disturbance = *on;
   if (const auto on = reader.boolean(t, "landing_burn", "schedule_bounds_divert_only", Need::optional, "true or false"))
     g.schedule_bounds_divert_only = *on;
   if (const auto on = reader.boolean(t, "landing_burn", "steer_percussion_point", Need::optional, "true or false"))
     l.steer_percussion_point = *on;
+  if (const auto on = reader.boolean(t, "landing_burn", "rcs_pitch_yaw_assist", Need::optional, "true or false"))
+    l.rcs_pitch_yaw_assist = *on;
   l.engine = static_cast<int>(engine) - 1;
   p.tilt_max_rad = g.tilt_max_rad;
   p.lateral_lead_s = g.lateral_lead_s;

@@ -165,6 +165,10 @@ struct LandingBurnConfig {
   /// control from the loop (docs/gnc/mission_phases.md). The vertical channel keeps the centre of
   /// mass; at touchdown, upright and nearly still, the two points coincide horizontally.
   bool steer_percussion_point = false;
+  /// The RCS adds pitch/yaw moment where the attitude loop asks for more than the landing engine's
+  /// gimbal can give (the roll phase plane keeps its thrusters): the thrusters whose pitch/yaw
+  /// moment points along the excess fire (docs/gnc/mission_phases.md, session 10).
+  bool rcs_pitch_yaw_assist = false;
 };
 
 /// Navigation settings.
