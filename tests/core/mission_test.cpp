@@ -331,6 +331,48 @@ TEST(Mission, CrossTrackLoopHoldsTheAscentPlaneInACrossWind) {
   EXPECT_GT(std::fabs(y_open), 3.0 * std::fabs(y_loop) + 1000.0) << "without the loop";
 }
 
+TEST(Mission, RcsAssistFiresInASaturatedLandingBurnAndChangesNothingBefore) {
+  // An 18 m/s wind from the east at every altitude, flown with and without the RCS pitch/yaw
+  // assist (the drone-ship mission has it on). The gimbal saturates in the landing burn; there the
+  // assist fires thrusters the roll phase plane alone does not, and spends nitrogen on it. Before
+  // the landing burn the two flights are the same bits.
+  MissionConfig on = load_mission(source("data/missions/asds.toml"));
+  ASSERT_TRUE(on.landing_burn.rcs_pitch_yaw_assist);
+  MissionConfig off = on;
+  off.landing_burn.rcs_pitch_yaw_assist = false;
+  LaneInputs windy;
+  windy.has_wind = true;
+  windy.wind = WindProfile::steady(Eigen::Vector3d(0.0, -18.0, 0.0));
+  MissionOptions options;
+  options.record_trajectory = {true};
+  MissionBatch with(on, {windy}, options), without(off, {windy}, options);
+  with.run();
+  without.run();
+  ASSERT_TRUE(with.record(0).touched_down && without.record(0).touched_down);
+  const TrajectoryRecorder& a = *with.trajectory(0);
+  const TrajectoryRecorder& b = *without.trajectory(0);
+  const std::vector<double>& phase_a = column_named(a, "phase");
+  const double burn = static_cast<double>(MissionPhase::landing_burn);
+  const std::size_t first_burn =
+      static_cast<std::size_t>(std::find(phase_a.begin(), phase_a.end(), burn) - phase_a.begin());
+  ASSERT_LT(first_burn, phase_a.size());
+  ASSERT_GT(column_named(b, "phase").size(), first_burn);
+  for (const char* name : {"x_ecef_m", "rcs_gas_kg", "moment_cmd_knm"})
+    for (std::size_t k = 0; k < first_burn; ++k)
+      ASSERT_EQ(column_named(a, name)[k], column_named(b, name)[k]) << name << " at sample " << k;
+  // The landing burn saturates the gimbal in this wind (what the assist is for).
+  const std::vector<double>& moment = column_named(b, "moment_cmd_knm");
+  const std::vector<double>& authority = column_named(b, "authority_knm");
+  int saturated = 0;
+  for (std::size_t k = first_burn; k < moment.size(); ++k) saturated += moment[k] >= 0.98 * authority[k] ? 1 : 0;
+  EXPECT_GT(saturated, 5);
+  double firing_a = 0, firing_b = 0;
+  for (std::size_t k = first_burn; k < phase_a.size(); ++k) firing_a += column_named(a, "rcs_firing")[k];
+  for (std::size_t k = first_burn; k < moment.size(); ++k) firing_b += column_named(b, "rcs_firing")[k];
+  EXPECT_GT(firing_a, firing_b + 5.0);
+  EXPECT_LT(with.record(0).rcs_gas_left_kg, without.record(0).rcs_gas_left_kg - 0.5);
+}
+
 TEST(Mission, ReturnToLaunchSiteBoostsBackAndLandsOnTheLandingZone) {
   // The boostback solves for the velocity change that puts the predicted landing point on LZ-1
   // (with the sensitivity of the landing point to it) and cuts at the time that change needs; the
