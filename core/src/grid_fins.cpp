@@ -489,6 +489,15 @@ void GridFins::control_authority(const CgArrays& cg, const std::array<const doub
   // is roll.
   constexpr int kDirections = 8;
   constexpr std::size_t kAxes = kDirections + 1;
+  static const std::array<Eigen::Vector3d, kAxes> kAxis = [] {
+    std::array<Eigen::Vector3d, kAxes> axes;
+    for (std::size_t a = 0; a < kDirections; ++a) {
+      const double theta = kPi * static_cast<double>(a) / kDirections;
+      axes[a] = Eigen::Vector3d(0.0, std::cos(theta), std::sin(theta));
+    }
+    axes[kDirections] = Eigen::Vector3d::UnitX();
+    return axes;
+  }();
   GncScratch& s = gnc_;
   for (int i = 0; i < n_padded(); ++i) {
     max_moment_yz_nm[i] = 0.0;
@@ -531,10 +540,7 @@ void GridFins::control_authority(const CgArrays& cg, const std::array<const doub
     bbt.diagonal().array() += kRelativeRegularisation * trace;
     const Eigen::LDLT<Eigen::Matrix3d> ldlt(bbt);
     for (std::size_t a = 0; a < kAxes; ++a) {
-      const double theta = kPi * static_cast<double>(a) / kDirections;
-      const Eigen::Vector3d axis =
-          a < kDirections ? Eigen::Vector3d(0.0, std::cos(theta), std::sin(theta)) : Eigen::Vector3d::UnitX();
-      const Eigen::Vector3d y = ldlt.solve(axis);
+      const Eigen::Vector3d y = ldlt.solve(kAxis[a]);
       std::array<double, kMaxGridFins> u{};
       double largest = 0;
       for (std::size_t k = 0; k < unf; ++k) {
@@ -570,9 +576,6 @@ void GridFins::control_authority(const CgArrays& cg, const std::array<const doub
     for (std::size_t a = 0; a < kAxes; ++a) {
       double capacity = 0.0;
       if (s.flag[l * kAxes + a]) {
-        const double theta = kPi * static_cast<double>(a) / kDirections;
-        const Eigen::Vector3d axis =
-            a < kDirections ? Eigen::Vector3d(0.0, std::cos(theta), std::sin(theta)) : Eigen::Vector3d::UnitX();
         Eigen::Vector3d plus = Eigen::Vector3d::Zero(), minus = Eigen::Vector3d::Zero();
         for (std::size_t k = 0; k < unf; ++k, q += 2) {
           const double d = s.work[(l * kAxes + a) * unf + k];
@@ -580,7 +583,7 @@ void GridFins::control_authority(const CgArrays& cg, const std::array<const doub
           plus += moment_from(f, d, s.q_ca[q], s.q_cn[q]);
           minus += moment_from(f, -d, s.q_ca[q + 1], s.q_cn[q + 1]);
         }
-        capacity = std::fabs((plus - minus).dot(axis)) / 2;
+        capacity = std::fabs((plus - minus).dot(kAxis[a])) / 2;
       }
       if (a < kDirections) yz = std::min(yz, capacity);
       else roll = capacity;
