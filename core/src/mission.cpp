@@ -1649,7 +1649,16 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       }
       if (!std::isnan(predicted_tof_s[ui])) {
         const double t_go = std::max(predicted_tof_s[ui] - (t - last_predict_t[ui]), m.descent.min_tgo_s);
-        const Vec3 zem = horizontal(p_target_E - predicted_impact_E[ui]);
+        // The aim may sit upwind of the target by descent.upwind_aim_s of the forecast surface wind:
+        // the landing burn then ends with the wind behind its divert. Near the deck a booster downwind
+        // of its target must lean into the wind, at 20-50 deg to an airflow that the slowing descent
+        // turns downwind, and the body's lift there pushes it back; above 10 m/s of surface wind half
+        // of those runs failed, against an eighth of the runs that came in from upwind (seed 606,
+        // docs/gnc/mission_phases.md, session 11).
+        Vec3 aim_E = p_target_E;
+        if (m.descent.upwind_aim_s != 0.0 && forecast_wind[ui])
+          aim_E -= m.descent.upwind_aim_s * horizontal(R_EG * forecast_wind[ui]->at(m.target.alt_m + 10.0));
+        const Vec3 zem = horizontal(aim_E - predicted_impact_E[ui]);
         a_cmd_E = m.descent.zem_gain * zem / (t_go * t_go);
       }
       if (height_m < kHandover_m) {

@@ -180,9 +180,12 @@ void parse_descent(TomlReader& reader, const toml::table& t, DescentConfig& d) {
                {"ballistic_drag_area_m2", &d.ballistic_drag_area_m2, 1.0, positive, "> 0 m^2", "C_D A in m^2"},
                {"predictor_step_s", &d.predictor_step_s, 1.0, [](double v) { return v > 0 && v <= 5; }, "in (0, 5] s", "seconds"},
                {"zem_gain", &d.zem_gain, 1.0, [](double v) { return v >= 0 && v <= 10; }, "in [0, 10]", "gain"},
-               {"min_tgo_s", &d.min_tgo_s, 1.0, positive, "> 0 s", "seconds"}},
+               {"min_tgo_s", &d.min_tgo_s, 1.0, positive, "> 0 s", "seconds"},
+               {"upwind_aim_s", &d.upwind_aim_s, 1.0, [](double v) { return v >= -10 && v <= 10; }, "in [-10, 10] s", "seconds"}},
               {"wind_forecast"});
   if (const auto on = reader.boolean(t, "descent", "wind_forecast", Need::optional, "true or false")) d.wind_forecast = *on;
+  if (d.upwind_aim_s != 0.0 && !d.wind_forecast)
+    reader.add(t.get("upwind_aim_s"), "descent.upwind_aim_s", "needs descent.wind_forecast = true (the aim offset is the forecast surface wind)");
 }
 
 void parse_landing(TomlReader& reader, const toml::table& t, LandingBurnConfig& l, int n_engines) {

@@ -68,6 +68,30 @@ TEST(MissionConfig, ReferenceMissionsParse) {
   EXPECT_NEAR(rtls.target.lat_rad * 180.0 / 3.14159265358979323846, 28.4858, 1e-9);  // LZ-1
 }
 
+TEST(MissionConfig, UpwindAimIsRangeCheckedAndNeedsTheWindForecast) {
+  // Session 11: the descent may aim upwind of the target by the forecast surface wind; without a
+  // forecast there is nothing to aim by, which is an error rather than a silently ignored key.
+  EXPECT_DOUBLE_EQ(load_mission(source("data/missions/asds.toml")).descent.upwind_aim_s, 0.5);
+  const std::string vehicle = (source("data/vehicles/booster.toml")).string();
+  const std::string head = "name = \"bad\"\nvehicle = \"" + vehicle +
+                           "\"\n[launch]\nlat_deg = 28.0\nlon_deg = -80.0\n[target]\nlat_deg = 28.0\nlon_deg = -79.0\n";
+  auto error_of = [&](const std::string& descent) -> std::string {
+    try {
+      (void)parse_mission(head + "[descent]\n" + descent, "aim.toml", source("data/missions"));
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  const std::string no_forecast = error_of("upwind_aim_s = 0.5\n");
+  EXPECT_NE(no_forecast.find("aim.toml:10:16: descent.upwind_aim_s"), std::string::npos) << no_forecast;
+  EXPECT_NE(no_forecast.find("needs descent.wind_forecast = true"), std::string::npos) << no_forecast;
+  const std::string too_far = error_of("wind_forecast = true\nupwind_aim_s = 11.0\n");
+  EXPECT_NE(too_far.find("descent.upwind_aim_s"), std::string::npos) << too_far;
+  EXPECT_NE(too_far.find("in [-10, 10] s"), std::string::npos) << too_far;
+  EXPECT_EQ(error_of("wind_forecast = true\nupwind_aim_s = 0.5\n"), "");
+}
+
 TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
   const std::string vehicle = (source("data/vehicles/booster.toml")).string();
   const std::string text = "name = \"bad\"\nvehicle = \"" + vehicle +
@@ -371,6 +395,46 @@ TEST(Mission, RcsAssistFiresInASaturatedLandingBurnAndChangesNothingBefore) {
   for (std::size_t k = first_burn; k < moment.size(); ++k) firing_b += column_named(b, "rcs_firing")[k];
   EXPECT_GT(firing_a, firing_b + 5.0);
   EXPECT_LT(with.record(0).rcs_gas_left_kg, without.record(0).rcs_gas_left_kg - 0.5);
+}
+
+TEST(Mission, DescentAimsUpwindOfTheTargetByTheForecastSurfaceWind) {
+  // A steady 12 m/s wind from the east, flown with the descent's aim on the target and with it
+  // 1 s of the surface wind upwind (12 m east). The grid-fin descent steers the predicted landing
+  // point onto its aim, so the booster lights the landing burn about 12 m further east, and no
+  // further north or south than a few metres; before the aerodynamic descent the two flights are
+  // the same bits, and both land.
+  MissionConfig at_target = load_mission(source("data/missions/asds.toml"));
+  ASSERT_TRUE(at_target.descent.wind_forecast);
+  at_target.descent.upwind_aim_s = 0.0;
+  MissionConfig upwind = at_target;
+  upwind.descent.upwind_aim_s = 1.0;
+  LaneInputs windy;
+  windy.has_wind = true;
+  windy.wind = WindProfile::steady(Eigen::Vector3d(0.0, -12.0, 0.0));  // blowing toward the west
+  MissionOptions options;
+  options.record_trajectory = {true};
+  MissionBatch a_batch(at_target, {windy}, options), b_batch(upwind, {windy}, options);
+  a_batch.run();
+  b_batch.run();
+  ASSERT_TRUE(a_batch.record(0).touched_down && b_batch.record(0).touched_down);
+  const TrajectoryRecorder& a = *a_batch.trajectory(0);
+  const TrajectoryRecorder& b = *b_batch.trajectory(0);
+  auto first_sample_of = [](const TrajectoryRecorder& tr, MissionPhase ph) {
+    const std::vector<double>& phase = column_named(tr, "phase");
+    return static_cast<std::size_t>(std::find(phase.begin(), phase.end(), static_cast<double>(ph)) - phase.begin());
+  };
+  const std::size_t descent_a = first_sample_of(a, MissionPhase::aero_descent);
+  ASSERT_LT(descent_a, column_named(a, "phase").size());
+  ASSERT_EQ(descent_a, first_sample_of(b, MissionPhase::aero_descent));
+  for (std::size_t k = 0; k < descent_a; ++k) ASSERT_EQ(column_named(a, "x_ecef_m")[k], column_named(b, "x_ecef_m")[k]) << k;
+  const std::size_t burn_a = first_sample_of(a, MissionPhase::landing_burn), burn_b = first_sample_of(b, MissionPhase::landing_burn);
+  ASSERT_LT(burn_a, column_named(a, "phase").size());
+  ASSERT_LT(burn_b, column_named(b, "phase").size());
+  const double shift_e = column_named(b, "target_e_m")[burn_b] - column_named(a, "target_e_m")[burn_a];
+  const double shift_n = column_named(b, "target_n_m")[burn_b] - column_named(a, "target_n_m")[burn_a];
+  EXPECT_GT(shift_e, 0.6 * 12.0);
+  EXPECT_LT(shift_e, 1.4 * 12.0);
+  EXPECT_LT(std::fabs(shift_n), 3.0);
 }
 
 TEST(Mission, ReturnToLaunchSiteBoostsBackAndLandsOnTheLandingZone) {

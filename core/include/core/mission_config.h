@@ -138,6 +138,9 @@ struct DescentConfig {
   double qbar_min_pa = 1500.0;        ///< [Pa] below: no lateral steering (fins ineffective)
   double ballistic_drag_area_m2 = 12.0;  ///< [m^2] C_D A of the booster engine-first (impact predictor)
   double predictor_step_s = 1.0;      ///< [s] impact predictor step
+  /// [s] The descent aims the predicted landing point this many seconds of the forecast surface
+  /// wind upwind of the target (0: at the target; needs wind_forecast).
+  double upwind_aim_s = 0.0;
 };
 
 /// Landing burn on one engine with the closed-loop powered-descent law.
