@@ -205,6 +205,7 @@ void parse_landing(TomlReader& reader, const toml::table& t, LandingBurnConfig& 
                {"throttle_nominal", &p.throttle_nominal, 1.0, fraction, "in (0, 1]", "throttle fraction"},
                {"throttle_late", &p.throttle_late, 1.0, fraction, "in (0, 1]", "throttle fraction"},
                {"throttle_min_ignite", &p.throttle_min_ignite, 1.0, fraction, "in (0, 1]", "throttle fraction"},
+               {"divert_efficiency", &p.divert_efficiency, 1.0, fraction, "in (0, 1]", "fraction"},
                {"drag_area_m2", &p.drag_area_m2, 1.0, non_negative, ">= 0 m^2", "C_D A in m^2"},
                {"tilt_max_deg", &g.tilt_max_rad, kDegToRad, [](double v) { return v > 0 && v < 45; }, "in (0, 45) deg", "degrees"},
                {"tilt_terminal_deg", &g.tilt_terminal_rad, kDegToRad, [](double v) { return v >= 0 && v < 45; }, "in [0, 45) deg", "degrees"},

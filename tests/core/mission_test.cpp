@@ -100,7 +100,7 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
                            "gamma_qalpha_max_kpa_deg = -90.0\ngamma_max_aoa_low_q_deg = 20.0\n"
                            "[entry_burn]\nengines = [1, 12]\n[descent]\nzem_gain = -1.0\nwind_forecast = \"yes\"\n"
                            "[landing_burn]\nsensed_disturbance = 1\ngravity_turn_height_m = -10.0\nschedule_bounds_divert_only = 0\n"
-                           "steer_percussion_point = \"yes\"\nrcs_pitch_yaw_assist = 2\nlateral_brake_mps2 = -4.0\nlateral_brake_lag_s = -1.0\nglide_slope_deg = -1.0\n"
+                           "steer_percussion_point = \"yes\"\nrcs_pitch_yaw_assist = 2\ndivert_efficiency = 1.5\nlateral_brake_mps2 = -4.0\nlateral_brake_lag_s = -1.0\nglide_slope_deg = -1.0\n"
                            "[navigation]\ngnss_gate_reset_fixes = 2.5\n[control]\nbraking_fraction = 1.5\n"
                            "[run]\n[[run.step_windows]]\nfrom_s = 200.0\nuntil_s = 100.0\nstep_s = 0.03\n"
                            "[[run.step_windows]]\nfrom_s = 50.0\nuntil_s = 300.0\nstep_s = 0.04\n"
@@ -126,6 +126,7 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
     EXPECT_NE(what.find("landing_burn.schedule_bounds_divert_only"), std::string::npos) << what;
     EXPECT_NE(what.find("landing_burn.steer_percussion_point"), std::string::npos) << what;
     EXPECT_NE(what.find("landing_burn.rcs_pitch_yaw_assist"), std::string::npos) << what;  // session 10
+    EXPECT_NE(what.find("landing_burn.divert_efficiency"), std::string::npos) << what;  // session 11
     // Session 6: the ascent's load bound, the landing law's braking budget and the optional cone.
     EXPECT_NE(what.find("ascent.gamma_qalpha_max_kpa_deg"), std::string::npos) << what;
     EXPECT_NE(what.find(">= 0 kPa deg (0: off)"), std::string::npos) << what;
