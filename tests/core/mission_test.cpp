@@ -401,9 +401,10 @@ TEST(Mission, RcsAssistFiresInASaturatedLandingBurnAndChangesNothingBefore) {
 TEST(Mission, DescentAimsUpwindOfTheTargetByTheForecastSurfaceWind) {
   // A steady 12 m/s wind from the east, flown with the descent's aim on the target and with it
   // 1 s of the surface wind upwind (12 m east). The grid-fin descent steers the predicted landing
-  // point onto its aim, so the booster lights the landing burn about 12 m further east, and no
-  // further north or south than a few metres; before the aerodynamic descent the two flights are
-  // the same bits, and both land.
+  // point onto its aim, so the booster lights the landing burn further east by about the aim's
+  // shift (15 m when written: the ignition point is not the predicted landing point), and no
+  // further north or south than a few metres; a sign error puts it 15 m west. Before the
+  // aerodynamic descent the two flights are the same bits, and both land.
   MissionConfig at_target = load_mission(source("data/missions/asds.toml"));
   ASSERT_TRUE(at_target.descent.wind_forecast);
   at_target.descent.upwind_aim_s = 0.0;
