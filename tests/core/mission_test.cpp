@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -28,6 +29,25 @@ const std::vector<double>& column_named(const TrajectoryRecorder& tr, const std:
   const auto it = std::find_if(c.begin(), c.end(), [&](const ColumnSpec& s) { return s.name == name; });
   if (it == c.end()) throw std::out_of_range("no trajectory column " + name);
   return tr.column(static_cast<std::size_t>(it - c.begin()));
+}
+
+/// One lane of `mission` flown in a steady wind (NED components in m/s, the same at every
+/// altitude), its trajectory recorded.
+std::unique_ptr<MissionBatch> fly_in_steady_wind(const MissionConfig& mission, const Eigen::Vector3d& wind_N_mps) {
+  LaneInputs windy;
+  windy.has_wind = true;
+  windy.wind = WindProfile::steady(wind_N_mps);
+  MissionOptions options;
+  options.record_trajectory = {true};
+  auto batch = std::make_unique<MissionBatch>(mission, std::vector<LaneInputs>{windy}, options);
+  batch->run();
+  return batch;
+}
+
+/// Index of the first trajectory sample in phase `ph` (the sample count if there is none).
+std::size_t first_sample_in(const TrajectoryRecorder& tr, MissionPhase ph) {
+  const std::vector<double>& phase = column_named(tr, "phase");
+  return static_cast<std::size_t>(std::find(phase.begin(), phase.end(), static_cast<double>(ph)) - phase.begin());
 }
 
 OutcomeCriteria m_limits() { return load_mission(source("data/missions/asds.toml")).limits; }
@@ -365,21 +385,13 @@ TEST(Mission, RcsAssistFiresInASaturatedLandingBurnAndChangesNothingBefore) {
   ASSERT_TRUE(on.landing_burn.rcs_pitch_yaw_assist);
   MissionConfig off = on;
   off.landing_burn.rcs_pitch_yaw_assist = false;
-  LaneInputs windy;
-  windy.has_wind = true;
-  windy.wind = WindProfile::steady(Eigen::Vector3d(0.0, -18.0, 0.0));
-  MissionOptions options;
-  options.record_trajectory = {true};
-  MissionBatch with(on, {windy}, options), without(off, {windy}, options);
-  with.run();
-  without.run();
-  ASSERT_TRUE(with.record(0).touched_down && without.record(0).touched_down);
-  const TrajectoryRecorder& a = *with.trajectory(0);
-  const TrajectoryRecorder& b = *without.trajectory(0);
+  const Eigen::Vector3d wind_N(0.0, -18.0, 0.0);
+  const auto with = fly_in_steady_wind(on, wind_N), without = fly_in_steady_wind(off, wind_N);
+  ASSERT_TRUE(with->record(0).touched_down && without->record(0).touched_down);
+  const TrajectoryRecorder& a = *with->trajectory(0);
+  const TrajectoryRecorder& b = *without->trajectory(0);
   const std::vector<double>& phase_a = column_named(a, "phase");
-  const double burn = static_cast<double>(MissionPhase::landing_burn);
-  const std::size_t first_burn =
-      static_cast<std::size_t>(std::find(phase_a.begin(), phase_a.end(), burn) - phase_a.begin());
+  const std::size_t first_burn = first_sample_in(a, MissionPhase::landing_burn);
   ASSERT_LT(first_burn, phase_a.size());
   ASSERT_GT(column_named(b, "phase").size(), first_burn);
   for (const char* name : {"x_ecef_m", "rcs_gas_kg", "moment_cmd_knm"})
@@ -395,7 +407,7 @@ TEST(Mission, RcsAssistFiresInASaturatedLandingBurnAndChangesNothingBefore) {
   for (std::size_t k = first_burn; k < phase_a.size(); ++k) firing_a += column_named(a, "rcs_firing")[k];
   for (std::size_t k = first_burn; k < moment.size(); ++k) firing_b += column_named(b, "rcs_firing")[k];
   EXPECT_GT(firing_a, firing_b + 5.0);
-  EXPECT_LT(with.record(0).rcs_gas_left_kg, without.record(0).rcs_gas_left_kg - 0.5);
+  EXPECT_LT(with->record(0).rcs_gas_left_kg, without->record(0).rcs_gas_left_kg - 0.5);
 }
 
 TEST(Mission, DescentAimsUpwindOfTheTargetByTheForecastSurfaceWind) {
@@ -410,26 +422,16 @@ TEST(Mission, DescentAimsUpwindOfTheTargetByTheForecastSurfaceWind) {
   at_target.descent.upwind_aim_s = 0.0;
   MissionConfig upwind = at_target;
   upwind.descent.upwind_aim_s = 1.0;
-  LaneInputs windy;
-  windy.has_wind = true;
-  windy.wind = WindProfile::steady(Eigen::Vector3d(0.0, -12.0, 0.0));  // blowing toward the west
-  MissionOptions options;
-  options.record_trajectory = {true};
-  MissionBatch a_batch(at_target, {windy}, options), b_batch(upwind, {windy}, options);
-  a_batch.run();
-  b_batch.run();
-  ASSERT_TRUE(a_batch.record(0).touched_down && b_batch.record(0).touched_down);
-  const TrajectoryRecorder& a = *a_batch.trajectory(0);
-  const TrajectoryRecorder& b = *b_batch.trajectory(0);
-  auto first_sample_of = [](const TrajectoryRecorder& tr, MissionPhase ph) {
-    const std::vector<double>& phase = column_named(tr, "phase");
-    return static_cast<std::size_t>(std::find(phase.begin(), phase.end(), static_cast<double>(ph)) - phase.begin());
-  };
-  const std::size_t descent_a = first_sample_of(a, MissionPhase::aero_descent);
+  const Eigen::Vector3d wind_N(0.0, -12.0, 0.0);  // blowing toward the west
+  const auto a_batch = fly_in_steady_wind(at_target, wind_N), b_batch = fly_in_steady_wind(upwind, wind_N);
+  ASSERT_TRUE(a_batch->record(0).touched_down && b_batch->record(0).touched_down);
+  const TrajectoryRecorder& a = *a_batch->trajectory(0);
+  const TrajectoryRecorder& b = *b_batch->trajectory(0);
+  const std::size_t descent_a = first_sample_in(a, MissionPhase::aero_descent);
   ASSERT_LT(descent_a, column_named(a, "phase").size());
-  ASSERT_EQ(descent_a, first_sample_of(b, MissionPhase::aero_descent));
+  ASSERT_EQ(descent_a, first_sample_in(b, MissionPhase::aero_descent));
   for (std::size_t k = 0; k < descent_a; ++k) ASSERT_EQ(column_named(a, "x_ecef_m")[k], column_named(b, "x_ecef_m")[k]) << k;
-  const std::size_t burn_a = first_sample_of(a, MissionPhase::landing_burn), burn_b = first_sample_of(b, MissionPhase::landing_burn);
+  const std::size_t burn_a = first_sample_in(a, MissionPhase::landing_burn), burn_b = first_sample_in(b, MissionPhase::landing_burn);
   ASSERT_LT(burn_a, column_named(a, "phase").size());
   ASSERT_LT(burn_b, column_named(b, "phase").size());
   const double shift_e = column_named(b, "target_e_m")[burn_b] - column_named(a, "target_e_m")[burn_a];
