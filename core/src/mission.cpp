@@ -178,6 +178,9 @@ struct MissionBatch::Impl {
   Vec3 p_target_E;  ///< nominal
   Mat3 R_EG;        ///< G axes at the nominal target
   std::vector<Vec3> p_deck_E;  ///< per lane: nominal + offset
+  /// per lane: the grid-fin descent's aim, the target less descent.upwind_aim_s of the forecast
+  /// surface wind (horizontal in G; the target itself without a forecast)
+  std::vector<Vec3> p_descent_aim_E;
   Vec3 p_launch_E;
   Mat3 R_EL;        ///< NED at the launch site
   /// Unit normal of the ascent plane (the great circle through the launch site along the launch
@@ -446,6 +449,7 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   lowest_tip_m.assign(unp, 0.0);
   traj.resize(unp);
   p_deck_E.resize(unp);
+  p_descent_aim_E.assign(unp, p_target_E);
   noise.resize(unp);
   imu.resize(unp);
   gnss.resize(unp);
@@ -500,6 +504,15 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
       forecast_profiles[ui] = li.has_wind ? li.wind : m.environment.wind;
       for (Vec3& w : forecast_profiles[ui].v_wind_N_mps) w += li.wind_forecast_error_N_mps;
       forecast_wind[ui] = &forecast_profiles[ui];
+      // The aim may sit upwind of the target by descent.upwind_aim_s of the forecast surface wind
+      // (10 m above the target): the landing burn then ends with the wind behind its divert. Near
+      // the deck a booster downwind of its target must lean into the wind, at 20-50 deg to an
+      // airflow that the slowing descent turns downwind, and the body's lift there pushes it back;
+      // above 10 m/s of surface wind half of those runs failed, against an eighth of the runs that
+      // came in from upwind (seed 606, docs/gnc/mission_phases.md, session 11).
+      Vec3 w_G = forecast_profiles[ui].at(m.target.alt_m + 10.0);
+      w_G.z() = 0.0;
+      p_descent_aim_E[ui] = p_target_E - m.descent.upwind_aim_s * (R_EG * w_G);
     }
     p_deck_E[ui] = p_target_E + R_EG * Vec3(li.target_offset_north_m, li.target_offset_east_m, 0.0);
     failures[ui] = m.failures;
@@ -1649,16 +1662,7 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       }
       if (!std::isnan(predicted_tof_s[ui])) {
         const double t_go = std::max(predicted_tof_s[ui] - (t - last_predict_t[ui]), m.descent.min_tgo_s);
-        // The aim may sit upwind of the target by descent.upwind_aim_s of the forecast surface wind:
-        // the landing burn then ends with the wind behind its divert. Near the deck a booster downwind
-        // of its target must lean into the wind, at 20-50 deg to an airflow that the slowing descent
-        // turns downwind, and the body's lift there pushes it back; above 10 m/s of surface wind half
-        // of those runs failed, against an eighth of the runs that came in from upwind (seed 606,
-        // docs/gnc/mission_phases.md, session 11).
-        Vec3 aim_E = p_target_E;
-        if (m.descent.upwind_aim_s != 0.0 && forecast_wind[ui])
-          aim_E -= m.descent.upwind_aim_s * horizontal(R_EG * forecast_wind[ui]->at(m.target.alt_m + 10.0));
-        const Vec3 zem = horizontal(aim_E - predicted_impact_E[ui]);
+        const Vec3 zem = horizontal(p_descent_aim_E[ui] - predicted_impact_E[ui]);
         a_cmd_E = m.descent.zem_gain * zem / (t_go * t_go);
       }
       if (height_m < kHandover_m) {
