@@ -1,5 +1,6 @@
 #include "core/imu_model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -154,6 +155,10 @@ ImuModel::ImuModel(const ImuConfig& config, const ImuErrors& errors, const Norma
   TOUCHDOWN_CHECK(std::isfinite(dt_s) && dt_s > 0.0, dt_s);
   TOUCHDOWN_CHECK(config.gyro.bias_gm_tau_s > 0.0 && config.accel.bias_gm_tau_s > 0.0, config.gyro.bias_gm_tau_s,
                   config.accel.bias_gm_tau_s);
+  gyro_gm_sigma_radps_ = config.gyro.bias_gm_sigma_radps;
+  accel_gm_sigma_mps2_ = config.accel.bias_gm_sigma_mps2;
+  gyro_tau_s_ = config.gyro.bias_gm_tau_s;
+  accel_tau_s_ = config.accel.bias_gm_tau_s;
   gyro_phi_ = std::exp(-dt_s / config.gyro.bias_gm_tau_s);
   accel_phi_ = std::exp(-dt_s / config.accel.bias_gm_tau_s);
   gyro_gm_drive_radps_ = config.gyro.bias_gm_sigma_radps * std::sqrt(1.0 - gyro_phi_ * gyro_phi_);
@@ -196,6 +201,49 @@ ImuSample ImuModel::measure(double t_s, const Vec3& f_B_mps2, const Vec3& w_IB_B
     accel_bias_gm_mps2_(i) = accel_phi_ * accel_bias_gm_mps2_(i) + accel_gm_drive_mps2_ * n_ga[i];
   }
   ++k_;
+  return s;
+}
+
+ImuSample ImuModel::measure_mean(double t_s, int n_samples, const Vec3& f_B_mps2, const Vec3& w_mean_IB_B_radps) {
+  TOUCHDOWN_CHECK(n_samples >= 1, n_samples);
+  if (n_samples == 1) return measure(t_s, f_B_mps2, w_mean_IB_B_radps);
+  const double n = static_cast<double>(n_samples);
+  // Mean of phi^j over j = 0 .. n-1 (the GM bias each sample applies, without the driving noise
+  // inside the interval) and the exact n-interval transition; kept for the last n (a window's
+  // steps all use the same n).
+  if (n_samples != mean_n_) {
+    auto gm = [&](double tau_s, double sigma, double& mean_factor, double& phi_n, double& drive) {
+      const double phi = std::exp(-dt_s_ / tau_s);
+      phi_n = std::exp(-n * dt_s_ / tau_s);
+      mean_factor = phi < 1.0 ? (1.0 - phi_n) / (n * (1.0 - phi)) : 1.0;
+      drive = sigma * std::sqrt(std::max(0.0, 1.0 - phi_n * phi_n));
+    };
+    gm(gyro_tau_s_, gyro_gm_sigma_radps_, mean_gyro_[0], mean_gyro_[1], mean_gyro_[2]);
+    gm(accel_tau_s_, accel_gm_sigma_mps2_, mean_accel_[0], mean_accel_[1], mean_accel_[2]);
+    mean_n_ = n_samples;
+  }
+  const double g_mean = mean_gyro_[0], g_phi_n = mean_gyro_[1], g_drive = mean_gyro_[2];
+  const double a_mean = mean_accel_[0], a_phi_n = mean_accel_[1], a_drive = mean_accel_[2];
+  ImuSample s;
+  s.t_s = t_s;
+  s.f_B_mps2 = f_B_mps2 + errors_.accel_scale_misalignment * f_B_mps2 + errors_.accel_bias_turn_on_mps2 +
+               a_mean * accel_bias_gm_mps2_;
+  s.w_IB_B_radps = w_mean_IB_B_radps + errors_.gyro_scale_misalignment * w_mean_IB_B_radps +
+                   errors_.gyro_bias_turn_on_radps + g_mean * gyro_bias_gm_radps_;
+  const std::uint64_t c_white = 3 * k_;
+  const std::uint64_t c_gm = 3 * (k_ + 1);
+  const std::uint64_t streams[4] = {stream_base_ + 0, stream_base_ + 1, stream_base_ + 2, stream_base_ + 3};
+  const std::uint64_t counters[4] = {c_white, c_white, c_gm, c_gm};
+  double n12[12];
+  noise_->standard_normal_triads(lane_, 4, streams, counters, n12);
+  const double white_scale = 1.0 / std::sqrt(n);
+  for (int i = 0; i < 3; ++i) {
+    s.w_IB_B_radps(i) += white_scale * gyro_white_radps_ * n12[i];
+    s.f_B_mps2(i) += white_scale * accel_white_mps2_ * n12[3 + i];
+    gyro_bias_gm_radps_(i) = g_phi_n * gyro_bias_gm_radps_(i) + g_drive * n12[6 + i];
+    accel_bias_gm_mps2_(i) = a_phi_n * accel_bias_gm_mps2_(i) + a_drive * n12[9 + i];
+  }
+  k_ += static_cast<std::uint64_t>(n_samples);
   return s;
 }
 

@@ -166,6 +166,110 @@ TEST(ImuModel, GaussMarkovBiasHasSteadyStateVarianceAndExponentialAutocorrelatio
   EXPECT_NEAR(corr(a0, a1, sa2), rho_a1, kZ * (1.0 - rho_a1 * rho_a1) / std::sqrt(n));
 }
 
+/// Noise only in the initial GM states (counters 0-2 of streams s+2 and s+3), zero elsewhere: a
+/// deterministic decay of the in-run biases.
+class InitialBiasOnlySource final : public NormalSource {
+ public:
+  explicit InitialBiasOnlySource(std::uint64_t stream_base) : base_(stream_base) {}
+  double standard_normal(std::uint64_t, std::uint64_t stream, std::uint64_t counter) const override {
+    if ((stream == base_ + 2 || stream == base_ + 3) && counter < 3) return 1.0 + 0.5 * static_cast<double>(counter);
+    return 0.0;
+  }
+
+ private:
+  std::uint64_t base_;
+};
+
+TEST(ImuModel, MeanOfSamplesEqualsTheAverageOfMeasureWithoutNoise) {
+  // Without driving and white noise, the mean over n samples of measure() is deterministic:
+  // measure_mean must give it, and leave the GM biases where n measure() calls leave them.
+  ImuConfig config;
+  config.gyro.bias_gm_sigma_radps = 2e-6;
+  config.gyro.bias_gm_tau_s = 0.3;  // short, so that the decay over 5 samples shows
+  config.accel.bias_gm_sigma_mps2 = 3e-4;
+  config.accel.bias_gm_tau_s = 0.5;
+  ImuErrors errors;
+  errors.gyro_bias_turn_on_radps = Vec3(1e-6, -2e-6, 3e-6);
+  errors.accel_bias_turn_on_mps2 = Vec3(2e-4, 1e-4, -3e-4);
+  errors.gyro_scale_misalignment << 1e-4, 2e-5, 0, -1e-5, 2e-4, 3e-5, 0, 1e-5, -1e-4;
+  errors.accel_scale_misalignment << 3e-4, 0, 1e-5, 2e-5, -2e-4, 0, 0, -3e-5, 1e-4;
+  const InitialBiasOnlySource noise(40);
+  const double dt_s = 0.02;
+  const Vec3 f_B(1.0, -0.5, -9.8), w0(0.02, -0.01, 0.005), w1(0.05, 0.02, -0.01);
+  for (const int n : {1, 2, 5}) {
+    ImuModel one(config, errors, noise, 0, 40, dt_s), mean(config, errors, noise, 0, 40, dt_s);
+    Vec3 f_sum = Vec3::Zero(), w_sum = Vec3::Zero();
+    for (int j = 0; j < n; ++j) {
+      const Vec3 w_j = w0 + ((j + 0.5) / n) * (w1 - w0);
+      const ImuSample s = one.measure(j * dt_s, f_B, w_j);
+      f_sum += s.f_B_mps2;
+      w_sum += s.w_IB_B_radps;
+    }
+    const ImuSample m = mean.measure_mean(0.0, n, f_B, w0 + 0.5 * (w1 - w0));
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(m.f_B_mps2(i), f_sum(i) / n, 1e-13) << "n = " << n << ", axis " << i;
+      EXPECT_NEAR(m.w_IB_B_radps(i), w_sum(i) / n, 1e-15) << "n = " << n << ", axis " << i;
+      EXPECT_NEAR(mean.gyro_bias_gm_radps()(i), one.gyro_bias_gm_radps()(i), 1e-19) << "n = " << n;
+      EXPECT_NEAR(mean.accel_bias_gm_mps2()(i), one.accel_bias_gm_mps2()(i), 1e-17) << "n = " << n;
+    }
+    // The decay over the interval is visible at this tau (the check above is not vacuous).
+    EXPECT_LT(one.accel_bias_gm_mps2().x(), 0.99 * config.accel.bias_gm_sigma_mps2);
+  }
+}
+
+TEST(ImuModel, MeanOfOneSampleIsMeasureAndLaterSamplesKeepTheirCounters) {
+  ImuConfig config = ImuConfig::tactical_grade();
+  const HashNormalSource noise(21);
+  const double dt_s = 0.02;
+  const ImuErrors errors = sample_imu_errors(config, noise, 3, 60);
+  ImuModel a(config, errors, noise, 3, 60, dt_s), b(config, errors, noise, 3, 60, dt_s);
+  const Vec3 f_B(0.1, 0.2, -9.8), w_B(0.01, 0.02, 0.03);
+  const ImuSample sa = a.measure(0.0, f_B, w_B), sb = b.measure_mean(0.0, 1, f_B, w_B);
+  EXPECT_EQ(sa.f_B_mps2, sb.f_B_mps2);
+  EXPECT_EQ(sa.w_IB_B_radps, sb.w_IB_B_radps);
+  // After a mean of 4 samples, the next sample is sample 5 of the model: the same white noise as
+  // the fifth measure() of a model that measured every sample (GM states differ, not the white).
+  ImuConfig white_only;
+  white_only.gyro.arw_radpsqrts = config.gyro.arw_radpsqrts;
+  white_only.accel.vrw_mpspsqrts = config.accel.vrw_mpspsqrts;
+  ImuModel c(white_only, ImuErrors{}, noise, 3, 60, dt_s), d(white_only, ImuErrors{}, noise, 3, 60, dt_s);
+  (void)c.measure_mean(0.0, 4, f_B, w_B);
+  for (int j = 0; j < 4; ++j) (void)d.measure(j * dt_s, f_B, w_B);
+  const ImuSample sc = c.measure(4 * dt_s, f_B, w_B), sd = d.measure(4 * dt_s, f_B, w_B);
+  EXPECT_EQ(sc.f_B_mps2, sd.f_B_mps2);
+  EXPECT_EQ(sc.w_IB_B_radps, sd.w_IB_B_radps);
+}
+
+TEST(ImuModel, MeanOfSamplesHasTheWhiteNoiseVarianceOfTheLongerIntervalAndKeepsTheGmSteadyState) {
+  ImuConfig config;
+  config.gyro.arw_radpsqrts = 1e-4;
+  config.accel.vrw_mpspsqrts = 1e-3;
+  config.accel.bias_gm_sigma_mps2 = 3e-4;
+  config.accel.bias_gm_tau_s = 0.5;  // 5 samples of 0.02 s: phi^5 = 0.82
+  const double dt_s = 0.02;
+  const int n_samples = 5, lanes = 20000;
+  const HashNormalSource noise(17);
+  std::vector<double> ew, b0, b1;
+  for (int lane = 0; lane < lanes; ++lane) {
+    ImuModel imu(config, ImuErrors{}, noise, static_cast<std::uint64_t>(lane), 80, dt_s);
+    b0.push_back(imu.accel_bias_gm_mps2().y());
+    const ImuSample s = imu.measure_mean(0.0, n_samples, Vec3::Zero(), Vec3::Zero());
+    ew.push_back(s.w_IB_B_radps.z());
+    b1.push_back(imu.accel_bias_gm_mps2().y());
+  }
+  const double n = lanes;
+  // The mean of n samples of sigma N / sqrt(dt): N^2 / (n dt).
+  const double var_w = config.gyro.arw_radpsqrts * config.gyro.arw_radpsqrts / (n_samples * dt_s);
+  EXPECT_NEAR(moments(ew).var / var_w, 1.0, kZ * variance_rel_se(n));
+  const double sa2 = config.accel.bias_gm_sigma_mps2 * config.accel.bias_gm_sigma_mps2;
+  EXPECT_NEAR(moments(b1).var / sa2, 1.0, kZ * variance_rel_se(n));
+  // The sample correlation of the bias before and after: phi^n (standard error (1 - rho^2) / sqrt(n)).
+  double c = 0.0, s0 = 0.0, s1 = 0.0;
+  for (std::size_t i = 0; i < b0.size(); ++i) c += b0[i] * b1[i], s0 += b0[i] * b0[i], s1 += b1[i] * b1[i];
+  const double rho = std::exp(-n_samples * dt_s / config.accel.bias_gm_tau_s);
+  EXPECT_NEAR(c / std::sqrt(s0 * s1), rho, kZ * (1.0 - rho * rho) / std::sqrt(n));
+}
+
 TEST(ImuModel, SampledConstantErrorsHaveTheConfiguredSigmas) {
   const ImuConfig config = ImuConfig::tactical_grade();
   const HashNormalSource noise(99);

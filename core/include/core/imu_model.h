@@ -178,6 +178,21 @@ class ImuModel {
   /// Call once per sample interval.
   ImuSample measure(double t_s, const Vec3& f_B_mps2, const Vec3& w_IB_B_radps);
 
+  /// The mean of the `n_samples` consecutive samples from t_s on, for a caller that holds the
+  /// specific force over them and passes the mean true rate over them (`w_mean_IB_B_radps`; the
+  /// scale factor and misalignment are linear, so the mean of (I + M_g) w_j is (I + M_g) w_mean):
+  /// what a filter stepping n_samples sample intervals at once sees. One draw per triad instead of
+  /// n_samples:
+  /// - white noise: the mean of n iid samples is one normal with sigma N / sqrt(n dt) (exact);
+  /// - GM bias: its end value after n intervals is drawn exactly, b_n = phi^n b_0 +
+  ///   sigma_gm sqrt(1 - phi^(2n)) n_k; the mean over the samples is b_0 (1 / n) sum_j phi^j, which
+  ///   leaves out the driving noise inside the interval: a standard deviation of about
+  ///   sigma_gm sqrt(n dt / (3 tau)) (0.4 % of sigma_gm for 5 samples of 0.02 s and tau = 3600 s).
+  /// Draws with the counters of the first sample (white 3 k, GM 3 (k + 1)) and then advances the
+  /// sample index by n_samples, so the draws of the skipped samples are never used. n_samples = 1 is
+  /// measure(). Precondition (TOUCHDOWN_CHECK): n_samples >= 1.
+  ImuSample measure_mean(double t_s, int n_samples, const Vec3& f_B_mps2, const Vec3& w_mean_IB_B_radps);
+
   /// [rad/s] true total gyro bias (turn-on + GM) that the next measure() call applies.
   Vec3 gyro_bias_radps() const { return errors_.gyro_bias_turn_on_radps + gyro_bias_gm_radps_; }
   /// [m/s^2] true total accelerometer bias (turn-on + GM) that the next measure() call applies.
@@ -198,6 +213,10 @@ class ImuModel {
   double gyro_phi_, accel_phi_;                  ///< exp(-dt/tau)
   double gyro_gm_drive_radps_, accel_gm_drive_mps2_;  ///< sigma_gm sqrt(1 - phi^2)
   double gyro_white_radps_, accel_white_mps2_;   ///< N / sqrt(dt)
+  double gyro_gm_sigma_radps_, accel_gm_sigma_mps2_;  ///< steady-state sigma_gm
+  double gyro_tau_s_, accel_tau_s_;              ///< GM correlation times
+  int mean_n_ = 0;                               ///< n_samples of the factors below (0: none yet)
+  double mean_gyro_[3] = {}, mean_accel_[3] = {};  ///< measure_mean(): mean factor, phi^n, drive
   Vec3 gyro_bias_gm_radps_ = Vec3::Zero();
   Vec3 accel_bias_gm_mps2_ = Vec3::Zero();
   std::uint64_t k_ = 0;  ///< index of the next sample
