@@ -220,6 +220,7 @@ struct MissionBatch::Impl {
   std::vector<double> drag_scale;
   std::vector<double> last_range_past_m;  ///< [m] predicted impact past the target at the last prediction
   std::vector<double> meco_planned_t;     ///< [s] interpolated range-cutoff time
+  std::vector<double> meco_next_predict_t;  ///< [s] when the range cutoff predicts next
   /// Wind profile the GNC's predictor assumes for each lane (null: calm; DescentConfig::wind_forecast).
   std::vector<const WindProfile*> forecast_wind;
   std::vector<WindProfile> forecast_profiles;  ///< per lane: the flown profile plus the forecast error
@@ -429,6 +430,7 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   drag_scale.assign(unp, 1.0);
   last_range_past_m.assign(unp, kNaN);
   meco_planned_t.assign(unp, std::numeric_limits<double>::infinity());
+  meco_next_predict_t.assign(unp, -std::numeric_limits<double>::infinity());
   boostback_dir_E.assign(unp, Vec3::Zero());
   a_ext_sensed_G.assign(unp, Vec3(kNaN, kNaN, kNaN));
   cone_prev_deg.assign(unp, -1);
@@ -669,28 +671,18 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
       continue;
     }
     // The IMU samples at its own rate 1/h_imu (h = substeps h_imu): over a coarse step the mean
-    // of its samples is the measurement over the step (white noise N / sqrt(h), biases averaged).
+    // of its samples is the measurement over the step (white noise N / sqrt(h), biases averaged),
+    // drawn at once (ImuModel::measure_mean: one draw per triad, not one per sample).
     // The specific force is this step's (the loads are held over the step; the last derivative
     // evaluation has this step's thrust). The angular rate is a state that moves within the step:
-    // each gyro sample sees it interpolated linearly between the step's start and end (the mean
-    // is the trapezoid rule). The end value alone puts the gyro h/2 ahead of the body, an
+    // each gyro sample sees it interpolated linearly between the step's start and end, so their
+    // mean is the mean of the two (the trapezoid rule). The end value alone puts the gyro h/2 ahead of the body, an
     // attitude error of (change of rate) x h/2 that no longer cancels when the step changes
     // during a rotation: a flip ending inside the 0.1 s coast window left 0.07 deg, which the
     // 4 g entry burn turned into a 290 m navigation error (default campaign run 41, session 6).
-    const double h_imu = h / substeps;
     Vec3& w0 = imu_prev_w_B[ui];
     if (!w0.allFinite()) w0 = w;
-    const auto w_at = [&](int j) { return (w0 + ((j + 0.5) / substeps) * (w - w0)).eval(); };
-    ImuSample sample = imu[ui]->measure(t - h, f_B, w_at(0));
-    for (int j = 1; j < substeps; ++j) {
-      const ImuSample more = imu[ui]->measure(t - h + j * h_imu, f_B, w_at(j));
-      sample.f_B_mps2 += more.f_B_mps2;
-      sample.w_IB_B_radps += more.w_IB_B_radps;
-    }
-    if (substeps > 1) {
-      sample.f_B_mps2 /= substeps;
-      sample.w_IB_B_radps /= substeps;
-    }
+    const ImuSample sample = imu[ui]->measure_mean(t - h, substeps, f_B, (w0 + 0.5 * (w - w0)).eval());
     w0 = w;
     nav_samples[ui] = sample;
   }
@@ -1448,12 +1440,15 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       }
       set_engines(all, thr);
       // Range cutoff: predict where the booster alone would come down (coast, planned entry burn,
-      // drag) every 0.5 s; MECO at the interpolated time its along-track distance past the target
-      // crosses zero.
+      // drag); MECO at the interpolated time its along-track distance past the target crosses zero.
+      // Each prediction flies the whole return (about 70 us), so they are spaced by a quarter of
+      // the time to the extrapolated crossing, between 0.5 s (the last 2 s) and 4 s: the crossing
+      // is always re-predicted well before it is reached, and the last interpolation spans 0.5 s
+      // as with a fixed 0.5 s period, with about 12 predictions per ascent instead of 35.
       bool range_cutoff = false;
       if (asc.meco_on_predicted_impact && ph == MissionPhase::gravity_turn && t >= asc.meco_predict_start_s) {
         if (t >= meco_planned_t[ui]) range_cutoff = true;
-        if (!range_cutoff && t - last_predict_t[ui] >= 0.5 - 1e-9) {
+        if (!range_cutoff && t >= meco_next_predict_t[ui] - 1e-9) {
           const double booster_mass = mass_kg - (upper_attached[ui] ? m.upper_stage.mass_kg : 0.0);
           Vec3 impact;
           double tof;
@@ -1470,6 +1465,8 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
             last_range_past_m[ui] = past;
           }
           last_predict_t[ui] = t;
+          const double to_cross = std::isfinite(meco_planned_t[ui]) ? meco_planned_t[ui] - t : 0.0;
+          meco_next_predict_t[ui] = t + std::clamp(0.25 * to_cross, 0.5, 4.0);
         }
       }
       if (ph != MissionPhase::prelaunch && (range_cutoff || propellant_kg <= asc.meco_propellant_kg ||
