@@ -174,8 +174,9 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
 }
 
 TEST(Mission, StepWindowsStepCoarselyAndChangeTheLandingLittle) {
-  // The drone-ship mission steps at 0.04 s from 20 s to 150 s (ascent), at 0.1 s from 200 s to
-  // 395 s (coast) and at 0.04 s from 460 s to 500 s (aerodynamic descent) (run.step_windows):
+  // The drone-ship mission steps at 0.04 s from 0 s to 150 s (ascent), at 0.1 s from 200 s to
+  // 395 s (coast) and at 0.04 s from 395 s to 500 s (entry burn and aerodynamic descent)
+  // (run.step_windows):
   // 4 derivative evaluations saved per fine step skipped, and the flight lands as before.
   const MissionConfig windowed = load_mission(source("data/missions/asds.toml"));
   ASSERT_EQ(windowed.run.step_windows.size(), 3u);
