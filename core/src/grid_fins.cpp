@@ -31,8 +31,14 @@ constexpr double kSlopeStep_rad = 0.5 * kDegToRad;
 // conditions without authority on an axis, far below any well-posed solution's precision.
 constexpr double kRelativeRegularisation = 1e-9;
 // Gauss-Newton iterations of the allocation: the table model is close to linear in the deflection
-// (CN ~ sin(a)|cos(a)|), so three steps converge to well below the table's own accuracy.
+// (CN ~ sin(a)|cos(a)|), so three steps converge to well below the table's own accuracy from
+// any start.
 constexpr int kAllocationIterations = 3;
+// A lane stops iterating once no fin moved by more than this in a step: Newton's next step is of
+// the order of the square of this one, and 0.05 deg is 0.25 % of the default 20 deg travel. Started
+// from the previous command (the wanted moment and the flow change little in one GNC period), a
+// lane in flight needs 1.2 steps on average (session 12: 3 fixed steps were 5 % of a campaign).
+constexpr double kAllocationTolerance_rad = 0.05 * kDegToRad;
 
 std::string format_number(double value) {
   std::ostringstream out;
@@ -392,7 +398,7 @@ void GridFins::allocate(const CgArrays& cg, const std::array<const double*, 3>& 
       const std::size_t j = l * unf + static_cast<std::size_t>(k);
       s.flow[j] = fin_flow(k, i, cg, v_air_B_mps, density_kgpm3, mach, w_B_radps);
       s.alpha0[j] = simd_math::atan2(-s.flow[j].v_t, -s.flow[j].v_x);
-      delta[j] = std::clamp(col(kDeflection, k)[i], -dmax, dmax);
+      delta[j] = std::clamp(col(kCommand, k)[i], -dmax, dmax);  // warm start: the last command
     }
   }
   std::array<Eigen::Vector3d, kMaxGridFins> b;
@@ -453,7 +459,13 @@ void GridFins::allocate(const CgArrays& cg, const std::array<const double*, 3>& 
         const double room = dmax - std::copysign(1.0, u_roll[k]) * scale_py * u_py[k];
         scale_roll = std::min(scale_roll, std::max(0.0, room / std::fabs(u_roll[k])));
       }
-      for (std::size_t k = 0; k < unf; ++k) d[k] = std::clamp(scale_py * u_py[k] + scale_roll * u_roll[k], -dmax, dmax);
+      double moved = 0.0;
+      for (std::size_t k = 0; k < unf; ++k) {
+        const double next = std::clamp(scale_py * u_py[k] + scale_roll * u_roll[k], -dmax, dmax);
+        moved = std::max(moved, std::fabs(next - d[k]));
+        d[k] = next;
+      }
+      if (moved < kAllocationTolerance_rad) s.flag[l] = 0;
     }
   }
   for (std::size_t l = 0; l < nl; ++l)

@@ -351,18 +351,50 @@ TEST(GridFinAllocation, AuthorityIsTheSaturatedPitchMomentAndZeroWhenStowed) {
   EXPECT_EQ(b[0], 0.0);
 }
 
+TEST(GridFinAllocation, AWarmStartFromTheLastCommandsMeetsTheDemandAsAColdStartDoes) {
+  // The allocation starts from the fins' last commands and stops a lane once no fin moves by more
+  // than 0.05 deg: from the previous GNC step's solution (a new demand 10 % larger, the flow
+  // turned 1 deg) the result must be the cold start's within that tolerance, and meet the demand.
+  const Eigen::Vector3d first(0.05 * 1e5, 0.3 * 1e6, -0.2 * 1e6);
+  Scenario warm;
+  const Eigen::Vector3d scale(warm.x[0] / 1e5, warm.yz[0] / 1e6, warm.yz[0] / 1e6);
+  warm.allocate(first.cwiseProduct(scale));
+  const Eigen::Vector3d v_turned = Eigen::AngleAxisd(1.0 * kDeg, Eigen::Vector3d::UnitZ()) * warm.v_air;
+  Scenario cold(v_turned);
+  Scenario warm2(v_turned);
+  // warm2: the fins of `warm` (its commands), the new flow.
+  deploy_with(warm2.fins, {0, 0, 0, 0});
+  for (int k = 0; k < warm2.fins.n_fins(); ++k)
+    for (int i = 0; i < warm2.fins.n_padded(); ++i)
+      warm2.fins.deflection_command_rad(k)[i] = warm.fins.deflection_command_rad(k)[i];
+  const Eigen::Vector3d second = 1.1 * first.cwiseProduct(scale);
+  cold.allocate(second);
+  warm2.allocate(second);
+  const std::vector<double> c = cold.commands(), w = warm2.commands();
+  for (std::size_t k = 0; k < c.size(); ++k) EXPECT_NEAR(w[k], c[k], 0.05 * kDeg) << "fin " << k;
+  EXPECT_NEAR((warm2.achieved() - second).norm(), 0.0, kAllocationRelTol * second.norm());
+  EXPECT_NEAR((cold.achieved() - second).norm(), 0.0, kAllocationRelTol * second.norm());
+  // The warm start is not the cold one (the check above compares two different paths).
+  EXPECT_NE(warm.commands(), std::vector<double>(4, 0.0));
+}
+
 TEST(GridFinAllocation, LaneMaskSkipsLanesWithoutChangingTheOthers) {
   // The GNC passes the lanes that steer with their fins: masked lanes get zero commands, achieved
   // moments and authority; the others are the unmasked call's bits (lanes are independent), with
-  // or without achieved-moment outputs.
+  // or without achieved-moment outputs. (Two scenarios: an allocation starts from the fins' last
+  // commands, so a second call on the same fins starts elsewhere.)
+  Scenario unmasked;
   Scenario s;
   const int np = s.fins.n_padded();
   std::vector<std::uint8_t> mask(static_cast<std::size_t>(np), 0);
   for (int i = 0; i < np; i += 2) mask[static_cast<std::size_t>(i)] = 1;
   const Eigen::Vector3d wanted(0.1 * s.x[0], 0.3 * s.yz[0], -0.2 * s.yz[0]);
-  s.allocate(wanted);
-  const std::vector<double> full = s.commands(0);
-  const Eigen::Vector3d full_achieved = s.achieved(0);
+  unmasked.allocate(wanted);
+  const std::vector<double> full = unmasked.commands(0);
+  const Eigen::Vector3d full_achieved = unmasked.achieved(0);
+  std::fill(s.mx.begin(), s.mx.end(), wanted.x());
+  std::fill(s.my.begin(), s.my.end(), wanted.y());
+  std::fill(s.mz.begin(), s.mz.end(), wanted.z());
   std::vector<double> yz(mask.size(), -1.0), x(mask.size(), -1.0);
   s.fins.control_authority(s.flow.cg(), s.flow.v(), s.flow.rho.data(), s.flow.mach.data(), yz.data(), x.data(),
                            {nullptr, nullptr, nullptr}, mask.data());
@@ -384,9 +416,10 @@ TEST(GridFinAllocation, LaneMaskSkipsLanesWithoutChangingTheOthers) {
     }
   }
   // Without achieved-moment outputs (what the mission passes): the same commands.
-  s.fins.allocate(s.flow.cg(), {s.mx.data(), s.my.data(), s.mz.data()}, s.flow.v(), s.flow.rho.data(),
-                  s.flow.mach.data(), {nullptr, nullptr, nullptr});
-  for (int i = 0; i < np; ++i) EXPECT_EQ(s.commands(i), full) << i;
+  Scenario plain;
+  plain.fins.allocate(plain.flow.cg(), {s.mx.data(), s.my.data(), s.mz.data()}, plain.flow.v(), plain.flow.rho.data(),
+                      plain.flow.mach.data(), {nullptr, nullptr, nullptr});
+  for (int i = 0; i < np; ++i) EXPECT_EQ(plain.commands(i), full) << i;
 }
 
 TEST(GridFinAllocation, EveryLaneOfAMixedMaskedBatchEqualsItsOwnBatchOfOneBitForBit) {

@@ -156,12 +156,12 @@ class GridFins {
   /// Control allocation for every lane (n_padded(); inputs must hold n_padded() lanes): sets the
   /// deflection commands so that the fins' moment about `cg` approaches `moment_des_B_nm` [N m]
   /// (total fin moment wanted, their static moment at the current flow included) at the current
-  /// flight condition and deployed fraction. Gauss-Newton on the table model: linearise the
-  /// moment about the current deflections (effectiveness from the table slope dC/dalpha by central
+  /// flight condition and deployed fraction. Gauss-Newton on the table model, started from each
+  /// fin's last command: linearise the moment about the current iterate (effectiveness from the table slope dC/dalpha by central
   /// differences), take the minimum-norm deflections u = B^T (B B^T + lambda I)^-1 (M_des - M0)
   /// (M0 the affine model's moment at zero deflection), pitch/yaw first: the pitch/yaw part is
-  /// scaled to fit +-deflection_max, then as much roll as the remaining travel allows; three
-  /// iterations. Writes the moment the table model predicts at the commanded deflections (with the
+  /// scaled to fit +-deflection_max, then as much roll as the remaining travel allows; at most
+  /// three iterations, a lane stopping once no fin moved by more than 0.05 deg. Writes the moment the table model predicts at the commanded deflections (with the
   /// current deployed fraction) to `moment_achieved_B_nm` where its pointers are non-null. Lanes
   /// without authority (stowed, no dynamic pressure) get zero commands. With `lane_mask` (per lane,
   /// n_padded()), only lanes with a non-zero entry are allocated; the others get zero commands and
