@@ -64,7 +64,13 @@ void validate_gnss_config(const GnssConfig& c, const std::string& where) {
 
 GnssReceiver::GnssReceiver(const GnssConfig& config, const EarthModel& earth, const NormalSource& noise,
                            std::uint64_t lane, std::uint64_t stream_base)
-    : config_(config), earth_(earth), noise_(&noise), lane_(lane), stream_base_(stream_base) {
+    : config_(config),
+      earth_(earth),
+      ellipsoid_(earth.shape == EarthShape::sphere ? FastEllipsoid::from_a_f(earth.sphere_radius_m, 0.0)
+                                                   : FastEllipsoid::from_a_f(wgs84::kA_m, wgs84::kF)),
+      noise_(&noise),
+      lane_(lane),
+      stream_base_(stream_base) {
   TOUCHDOWN_CHECK(config.rate_hz > 0.0 && config.latency_s >= 0.0 && config.gm_tau_s > 0.0, config.rate_hz,
                   config.latency_s, config.gm_tau_s);
   TOUCHDOWN_CHECK(config.latency_s * config.rate_hz < kGnssMaxPendingFixes - 1, config.latency_s, config.rate_hz);
@@ -89,22 +95,32 @@ void GnssReceiver::observe(double t_s, const Vec3& p_EBcm_E_m, const Vec3& v_EBc
   const double t_epoch_s = static_cast<double>(k_) / config_.rate_hz;
   if (t_s < t_epoch_s - kTimeTol_s) return;
   const std::uint64_t k = k_++;
+  // The epoch's three triads in one call (the values of standard_normals() at these counters):
+  // GM driving noise, then the white position and velocity noise (unused in a dropout).
+  const std::uint64_t streams[3] = {stream_base_ + 2, stream_base_ + 0, stream_base_ + 1};
+  const std::uint64_t counters[3] = {3 * (k + 1), 3 * k, 3 * k};
+  double n9[9];
+  noise_->standard_normal_triads(lane_, 3, streams, counters, n9);
+  const double* n_gm = n9;
+  const double* n_p = n9 + 3;
+  const double* n_v = n9 + 6;
   // The slowly varying error evolves at every epoch, also in a dropout.
   const Vec3 gm_N_m = gm_error_N_m_;
-  double n_gm[3];
-  noise_->standard_normals(lane_, stream_base_ + 2, 3 * (k + 1), 3, n_gm);
   for (int i = 0; i < 3; ++i) gm_error_N_m_(i) = gm_phi_ * gm_error_N_m_(i) + gm_drive_N_m_(i) * n_gm[i];
   if (in_dropout(t_s)) {
     ++dropped_;
     return;
   }
   TOUCHDOWN_CHECK(size_ < kGnssMaxPendingFixes, size_, t_s);
-  const Geodetic geo = geodetic_from_ecef(earth_, p_EBcm_E_m);
-  const Mat3 R_EN_at_fix = R_EN(earth_, geo.lat_rad, geo.lon_rad);
+  // NED at the fix (geodetic latitude; geocentric on a sphere, as R_EN): Bowring's closed form,
+  // within 1e-9 rad of geodetic_from_ecef (core/fast_geodesy.h).
+  double sl, cl, so, co, alt_m;
+  fast_geodetic(ellipsoid_, p_EBcm_E_m.x(), p_EBcm_E_m.y(), p_EBcm_E_m.z(), sl, cl, so, co, alt_m);
+  Mat3 R_EN_at_fix;
+  R_EN_at_fix << -sl * co, -so, -cl * co,  //
+      -sl * so, co, -cl * so,              //
+      cl, 0.0, -sl;
   const Vec3 sigma_N_m(config_.sigma_north_east_m, config_.sigma_north_east_m, config_.sigma_down_m);
-  double n_p[3], n_v[3];
-  noise_->standard_normals(lane_, stream_base_ + 0, 3 * k, 3, n_p);
-  noise_->standard_normals(lane_, stream_base_ + 1, 3 * k, 3, n_v);
   Vec3 e_white_N_m, e_v_E_mps;
   for (int i = 0; i < 3; ++i) {
     e_white_N_m(i) = sigma_N_m(i) * n_p[i];

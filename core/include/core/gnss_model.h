@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "core/earth.h"
+#include "core/fast_geodesy.h"
 #include "core/frames.h"
 #include "core/imu_model.h"
 
@@ -111,6 +112,7 @@ class GnssReceiver {
 
   GnssConfig config_;
   EarthModel earth_;
+  FastEllipsoid ellipsoid_;  ///< earth_'s shape for the per-epoch NED frame (fast_geodetic)
   const NormalSource* noise_;
   std::uint64_t lane_;
   std::uint64_t stream_base_;
