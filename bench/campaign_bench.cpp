@@ -12,8 +12,8 @@
 //   5. peak resident memory of a campaign process for two run counts (summary output only) on the
 //      short test mission, to show that it does not grow with the run count;
 //   6. the cost of one sensor-noise normal (RunNormalSource: Philox4x64-10 block + inverse CDF),
-//      which the IMU and GNSS models draw about 12 times per lane per mission step, one at a time
-//      and in the IMU's four-triad batches (the same values).
+//      which the IMU and GNSS models draw 12 times per lane per mission step and 9 per GNSS epoch,
+//      one at a time and in the IMU's four-triad batches (the same values).
 // Options: --runs N (default 128: with fewer, the two threads' last chunks end unequally and item 4
 // measures that), --alone K (runs for item 3, default 8), --rss-runs A,B (default 400,1600),
 // --campaign FILE.
@@ -21,6 +21,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -194,14 +195,19 @@ int main(int argc, char** argv) {
               "this process: %.0f MiB\n",
               rss_small, static_cast<unsigned long long>(rss_a), rss_large, static_cast<unsigned long long>(rss_b),
               static_cast<double>(self.ru_maxrss) / 1024.0);
-  // Draws of a flight: 12 per lane per step of the mission (ignoring its step windows, whose coarse
-  // steps still sample the IMU at the fine rate).
+  // Draws of a 540 s flight: 12 per IMU measurement, one per step of the mission's schedule (a step
+  // window's coarse step draws its samples' mean at once), and 9 per 10 Hz GNSS epoch.
   const double step_s = c.mission.run.step_s;
-  const double draws = 12.0 * 540.0 / step_s;
+  double steps = 540.0 / step_s;
+  for (const touchdown::core::StepWindow& w : c.mission.run.step_windows) {
+    const double span = std::max(0.0, std::min(w.until_s, 540.0) - w.from_s);
+    steps -= span / step_s - span / w.step_s;
+  }
+  const double draws = 12.0 * steps + 9.0 * 10.0 * 540.0;
   std::printf("6. sensor noise: %.1f ns per standard normal one at a time (Philox4x64-10 + AS 241), %.1f ns in the "
-              "IMU's four-triad batches: %.2fx (same values: %s); at 12 per lane per %.0f ms step a 540 s flight "
+              "IMU's four-triad batches: %.2fx (same values: %s); a 540 s flight of this schedule (%.0f steps) "
               "draws %.0f: %.1f ms per run (checksum %.3f)\n",
-              ns_normal, ns_normal_triads, ns_normal / ns_normal_triads, sink == sink_triads ? "yes" : "NO", step_s * 1e3,
+              ns_normal, ns_normal_triads, ns_normal / ns_normal_triads, sink == sink_triads ? "yes" : "NO", steps,
               draws, draws * ns_normal_triads * 1e-6, sink);
   (void)one;
   return 0;
