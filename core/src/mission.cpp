@@ -833,21 +833,53 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
   double h = h_coast;
   double g_sl, g_cl, g_so, g_co, g_alt;  // geodesy of s.p_E_m
   fast_geodetic(ellipsoid, s.p_E_m.x(), s.p_E_m.y(), s.p_E_m.z(), g_sl, g_cl, g_so, g_co, g_alt);
+  // The landing burn's ignition and end fall between step starts, where its trigger and the sink
+  // rate are evaluated: both are interpolated linearly in time between the last two step starts, so
+  // that the steps need not be short for them (0.25 s steps in the last 6 km were 40 % of a
+  // descent prediction's work). Ignition: the step that crossed the trigger is flown again up to
+  // the interpolated crossing, and the burn starts there. End: the point where the sink rate
+  // falls to 1 m/s. The previous step start:
+  struct StepStart {
+    bool valid = false;  // a coast step (no entry burn), usable for the ignition interpolation
+    PointState s{Vec3::Zero(), Vec3::Zero(), 0.0};
+    double t = 0, h = 0, trigger = 0, sink = 0;
+    double sl = 0, cl = 0, so = 0, co = 0, alt = 0;
+  } prev;
+  bool prev_landing = false;  // the previous step start was in the landing burn
+  bool partial = false;       // this step is the partial one up to the ignition
+  double h_limit = std::numeric_limits<double>::infinity();
+  constexpr double kLandingBurnStep_s = 0.5;
   for (int k = 0; k < 4000; ++k) {
     h = h_coast;
     const PointEnv e0 = env_at(s.p_E_m, s.v_E_mps, s.mass_kg, g_sl, g_cl, g_so, g_co, g_alt);
     const double alt0 = e0.alt;
     const Vec3 a0 = accel_from(e0, s.v_E_mps, s.mass_kg, false);
+    double trigger = -std::numeric_limits<double>::infinity();  // >= 0: stopping needs the whole burn
+    double sink_now = 0;
     if (with_landing_burn) {
       const double sink = -s.v_E_mps.dot(s.p_E_m.normalized());
+      sink_now = sink;
       const double height = alt0 - stop_alt;
-      if (!landing && sink > 0 && height < 10000.0 && height > 0 &&
-          sink * sink / (2.0 * height) >= landing_thrust / s.mass_kg + a0.dot(s.p_E_m.normalized())) {
-        landing = true;
+      if (!landing && !partial && sink > 0 && height < 10000.0 && height > 0) {
+        trigger = sink * sink / (2.0 * height) - (landing_thrust / s.mass_kg + a0.dot(s.p_E_m.normalized()));
+        if (trigger >= 0.0) {
+          if (prev.valid && prev.trigger < 0.0) {
+            // Crossed inside the last step: fly it again up to the crossing.
+            h_limit = std::max(prev.h * prev.trigger / (prev.trigger - trigger), 1e-3);
+            s = prev.s;
+            t = prev.t;
+            g_sl = prev.sl, g_cl = prev.cl, g_so = prev.so, g_co = prev.co, g_alt = prev.alt;
+            prev.valid = false;
+            partial = true;
+            continue;
+          }
+          landing = true;
+        }
       }
       if (landing && sink < 1.0) {
-        impact_E = s.p_E_m;
-        tof_s = t;
+        const double f = prev_landing && prev.sink > 1.0 ? (prev.sink - 1.0) / (prev.sink - sink) : 1.0;
+        impact_E = prev_landing ? Vec3(prev.s.p_E_m + f * (s.p_E_m - prev.s.p_E_m)) : s.p_E_m;
+        tof_s = prev_landing ? prev.t + f * (t - prev.t) : t;
         return true;
       }
     }
@@ -873,7 +905,9 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
     } else if (!burning_done && sink > 0) {
       hs = std::min(hs, std::max((alt0 - m.entry_burn.start_altitude_m) / sink, 0.0) + 1e-3);
     }
-    if (with_landing_burn && alt0 - stop_alt < 6000.0) hs = std::min(hs, 0.25);
+    if (landing) hs = std::min(hs, kLandingBurnStep_s);
+    hs = std::min(hs, h_limit);
+    h_limit = std::numeric_limits<double>::infinity();
     h = hs;
     const Vec3 a0b = burn || landing ? accel_from(e0, s.v_E_mps, s.mass_kg, burn) : a0;
     const double flow = (burn ? entry_flow : 0.0) + (landing ? landing_flow : 0.0);
@@ -885,6 +919,16 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
     const Vec3 a_mid = accel_from(env_at(p_mid, v_mid, m_mid, m_sl, m_cl, m_so, m_co, alt_mid), v_mid, m_mid, burn);
     const Vec3 p_next = s.p_E_m + h * v_mid;
     const Vec3 v_next = s.v_E_mps + h * a_mid;
+    if (with_landing_burn) {
+      prev.valid = !burn && !landing && !partial;
+      prev.s = s;
+      prev.t = t;
+      prev.h = h;
+      prev.trigger = trigger;
+      prev.sink = sink_now;
+      prev.sl = g_sl, prev.cl = g_cl, prev.so = g_so, prev.co = g_co, prev.alt = g_alt;
+      prev_landing = landing;
+    }
     double alt_next;
     fast_geodetic(ellipsoid, p_next.x(), p_next.y(), p_next.z(), g_sl, g_cl, g_so, g_co, alt_next);
     g_alt = alt_next;
@@ -902,6 +946,10 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
     s.v_E_mps = v_next;
     s.mass_kg -= h * flow;
     t += h;
+    if (partial) {  // at the interpolated ignition point
+      partial = false;
+      landing = true;
+    }
   }
   return false;
 }
