@@ -224,6 +224,11 @@ void GridFins::add_loads(const std::array<const double*, 3>& v_air_B_mps, const 
   const double* __restrict vaz = v_air_B_mps[2];
   const double* __restrict rho = density_kgpm3;
   const double* __restrict deployed = lane_.col(kDeployed);
+  // Stowed fins give zero loads: with every lane's fins stowed (the ascent and the flip) the
+  // call adds nothing, so it returns before the flow, the incidences and the table lookups.
+  bool any_deployed = false;
+  for (int i = 0; i < n; ++i) any_deployed = any_deployed || deployed[i] != 0.0;
+  if (!any_deployed) return;
   const double* __restrict coef_scale = lane_.col(kCoefficientScale);
   const double* __restrict cgx = cg[0];
   const double* __restrict cgy = cg[1];

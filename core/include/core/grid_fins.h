@@ -149,6 +149,8 @@ class GridFins {
   /// lanes 0..out.n-1, from the velocity of Bcm relative to the air v_air_B_mps [m/s] (vehicle velocity
   /// minus wind, B components), density [kg/m^3] and Mach number per lane, and optionally the body
   /// rates w_B_radps [rad/s] (all three null: rates not used). Inputs must hold out.n lanes.
+  /// Stowed fins (deployed fraction 0) add zero; when every lane's are stowed the call returns at
+  /// once (and counts no clamped queries).
   void add_loads(const std::array<const double*, 3>& v_air_B_mps, const double* density_kgpm3, const double* mach,
                  const CgArrays& cg, const BodyLoadsView& out,
                  const std::array<const double*, 3>& w_B_radps = {nullptr, nullptr, nullptr});
