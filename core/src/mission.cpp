@@ -676,10 +676,11 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
     // The specific force is this step's (the loads are held over the step; the last derivative
     // evaluation has this step's thrust). The angular rate is a state that moves within the step:
     // each gyro sample sees it interpolated linearly between the step's start and end, so their
-    // mean is the mean of the two (the trapezoid rule). The end value alone puts the gyro h/2 ahead of the body, an
-    // attitude error of (change of rate) x h/2 that no longer cancels when the step changes
-    // during a rotation: a flip ending inside the 0.1 s coast window left 0.07 deg, which the
-    // 4 g entry burn turned into a 290 m navigation error (default campaign run 41, session 6).
+    // mean is the mean of the two (the trapezoid rule). The end value alone puts the gyro h/2
+    // ahead of the body, an attitude error of (change of rate) x h/2 that no longer cancels when
+    // the step changes during a rotation: a flip ending inside the 0.1 s coast window left
+    // 0.07 deg, which the 4 g entry burn turned into a 290 m navigation error (default campaign
+    // run 41, session 6).
     Vec3& w0 = imu_prev_w_B[ui];
     if (!w0.allFinite()) w0 = w;
     const ImuSample sample = imu[ui]->measure_mean(t - h, substeps, f_B, (w0 + 0.5 * (w - w0)).eval());
@@ -863,7 +864,7 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
       if (!landing && !partial && sink > 0 && height < 10000.0 && height > 0) {
         trigger = sink * sink / (2.0 * height) - (landing_thrust / s.mass_kg + a0.dot(s.p_E_m.normalized()));
         if (trigger >= 0.0) {
-          if (prev.valid && prev.trigger < 0.0) {
+          if (prev.valid && std::isfinite(prev.trigger) && prev.trigger < 0.0) {
             // Crossed inside the last step: fly it again up to the crossing.
             h_limit = std::max(prev.h * prev.trigger / (prev.trigger - trigger), 1e-3);
             s = prev.s;
