@@ -2041,6 +2041,11 @@ const TrajectoryRecorder* MissionBatch::trajectory(int lane) const {
   return impl_->traj.at(static_cast<std::size_t>(lane)).get();
 }
 long MissionBatch::derivative_evaluations() const { return impl_->evaluations; }
+bool MissionBatch::predict_landing_point(int lane, const Vec3& p_E_m, const Vec3& v_E_mps, double mass_kg,
+                                         double stop_alt_m, Vec3& point_E_m, double& tof_s) const {
+  TOUCHDOWN_CHECK(lane >= 0 && lane < impl_->n, lane, impl_->n);
+  return impl_->predict_impact(lane, PointState{p_E_m, v_E_mps, mass_kg}, false, point_E_m, tof_s, stop_alt_m, true);
+}
 
 void MissionBatch::run() {
   Impl& s = *impl_;

@@ -14,6 +14,8 @@
 #include <vector>
 
 #include "common/error.h"
+#include "core/earth.h"
+#include "core/frames.h"
 #include "core/wind.h"
 
 namespace touchdown::core {
@@ -170,6 +172,74 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
     EXPECT_NE(what.find("run.step_windows[1].from_s"), std::string::npos) << what;
     EXPECT_NE(what.find("not overlapping"), std::string::npos) << what;
     EXPECT_NE(what.find("run.step_windows[2].until_s: missing required key"), std::string::npos) << what;
+  }
+}
+
+TEST(Mission, TheLandingPointPredictionMovesSmoothlyWithTheStartState) {
+  // A descent 12 km above the deck at 300 m/s down and 25 m/s east, predicted from start points
+  // 0.05 s apart along the velocity over 4 s (two 2 s predictor steps). The landing burn's
+  // ignition is interpolated between the predictor's steps, so the predicted landing point moves
+  // smoothly (second differences of 2 cm when written); with the ignition on the step grid it
+  // jumped by a metre as the grid slid past the ignition. And it agrees with a 0.25 s predictor
+  // to within a metre (0.5 m when written).
+  const MissionConfig m2 = load_mission(source("data/missions/asds.toml"));
+  ASSERT_EQ(m2.descent.predictor_step_s, 2.0);
+  MissionConfig m_fine = m2;
+  m_fine.descent.predictor_step_s = 0.25;
+  const MissionBatch coarse(m2, {LaneInputs{}}), fine(m_fine, {LaneInputs{}});
+  const EarthModel earth;
+  const Vec3 p_target = ecef_from_geodetic(earth, {m2.target.lat_rad, m2.target.lon_rad, m2.target.alt_m});
+  const Mat3 R_EN_t = R_EN(earth, m2.target.lat_rad, m2.target.lon_rad);
+  const Vec3 v0 = R_EN_t * Vec3(0.0, 25.0, 300.0);  // NED: east and down
+  const Vec3 p0 = ecef_from_geodetic(earth, {m2.target.lat_rad, m2.target.lon_rad, m2.target.alt_m + 12000.0});
+  const double mass_kg = 30000.0, stop_alt_m = m2.target.alt_m + 10.0;
+  std::vector<Vec3> points;
+  double worst_vs_fine_m = 0.0;
+  for (int k = 0; k <= 80; ++k) {
+    const Vec3 p = p0 + (0.05 * k) * v0;
+    Vec3 a, b;
+    double tof_a = 0, tof_b = 0;
+    ASSERT_TRUE(coarse.predict_landing_point(0, p, v0, mass_kg, stop_alt_m, a, tof_a)) << k;
+    ASSERT_TRUE(fine.predict_landing_point(0, p, v0, mass_kg, stop_alt_m, b, tof_b)) << k;
+    worst_vs_fine_m = std::max(worst_vs_fine_m, (a - b).norm());
+    points.push_back(R_EN_t.transpose() * (a - p_target));
+  }
+  // Consecutive start points move the landing point by about 25 m/s x 0.05 s east (the start
+  // moves east with the velocity); its second difference is the non-smooth part.
+  double worst_second_difference_m = 0.0;
+  for (std::size_t k = 1; k + 1 < points.size(); ++k)
+    worst_second_difference_m = std::max(worst_second_difference_m, (points[k + 1] - 2.0 * points[k] + points[k - 1]).norm());
+  EXPECT_LT(worst_second_difference_m, 0.05);
+  EXPECT_LT(worst_vs_fine_m, 1.0);
+}
+
+TEST(Mission, ThePredictorStepBarelyMovesTheNominalFlight) {
+  // The impact predictor's step (descent.predictor_step_s; the drone ship's 2 s) sets only the
+  // midpoint rule's error on the coast and drag: the entry burn's start and end are hit by cutting
+  // the step and the landing burn's ignition and end are interpolated between steps. So the range
+  // cutoff, the entry burn and the landing burn come at nearly the same times at 0.5, 1 and 2 s,
+  // and the flight lands at nearly the same point. (With the ignition on the step grid the
+  // predicted landing point moved with the grid.)
+  const MissionConfig base = load_mission(source("data/missions/asds.toml"));
+  ASSERT_EQ(base.descent.predictor_step_s, 2.0);
+  std::vector<MissionRecord> records;
+  for (const double step_s : {0.5, 1.0, 2.0}) {
+    MissionConfig m = base;
+    m.descent.predictor_step_s = step_s;
+    MissionBatch batch(m, {LaneInputs{}});
+    batch.run();
+    records.push_back(batch.record(0));
+    EXPECT_EQ(records.back().outcome, Outcome::landed) << step_s;
+  }
+  const std::pair<MissionEvent, double> events[] = {
+      {MissionEvent::meco, 0.05}, {MissionEvent::entry_burn_start, 0.1}, {MissionEvent::landing_burn_start, 0.2}};
+  for (std::size_t k = 1; k < records.size(); ++k) {  // against the 0.5 s predictor
+    for (const auto& [e, tol] : events)
+      EXPECT_NEAR(event_time(records[k], e), event_time(records[0], e), tol) << to_string(e) << ", run " << k;
+    EXPECT_LT(std::hypot(records[k].touchdown_north_m - records[0].touchdown_north_m,
+                         records[k].touchdown_east_m - records[0].touchdown_east_m),
+              0.5)
+        << "run " << k;
   }
 }
 
