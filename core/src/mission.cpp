@@ -1143,7 +1143,7 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
                                            dyn->air_velocity_B_mps(2)};
   const std::array<const double*, 3> w_B{x.col(kWx), x.col(kWy), x.col(kWz)};
   // Grid-fin authority and allocation cost microseconds per lane: evaluated only while some lane
-  // steers with its fins, authority at 10 Hz. A lane's values depend only on its own phase and state
+  // steers with its fins, authority at 5 Hz. A lane's values depend only on its own phase and state
   // (lanes that do not steer with fins get zero), never on whether another lane needed the call.
   bool any_fins = false;
   for (int i = 0; i < np; ++i) {
@@ -1154,9 +1154,14 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
                           : 0;
     any_fins = any_fins || fins_active[ui];
   }
-  // On a fixed time grid (every 0.1 s of mission time), so that a lane's refresh times never depend
-  // on when another lane started to need the fins.
-  const bool authority_due = std::llround(t / h_gnc) % std::max(1L, std::lround(0.1 / h_gnc)) == 0;
+  // On a fixed time grid (every 0.2 s of mission time), so that a lane's refresh times never depend
+  // on when another lane started to need the fins. The authority follows the dynamic pressure and
+  // Mach number, which change over seconds; session 12, 0.2 s instead of 0.1 s: 2000 runs at seeds
+  // 606 / 707 / 808 / 909 landed the same counts (1972 / 1967 / 1970 / 1972, records differing
+  // by rounding), about 3 % less CPU (the authority's 84 table lookups per lane and refresh).
+  constexpr double kFinAuthorityPeriod_s = 0.2;
+  const bool authority_due =
+      std::llround(t / h_gnc) % std::max(1L, std::lround(kFinAuthorityPeriod_s / h_gnc)) == 0;
   if (any_fins && authority_due) {
     fins->control_authority(cg, v_air, dyn->density_kgpm3(), dyn->mach(), fin_auth_yz.data(), fin_auth_x.data(), w_B,
                             fins_active.data());
