@@ -175,9 +175,7 @@ FlightResult fly_arkode(const ScenarioConfig& scenario) {
   FlightResult result;
   result.trajectory = TrajectoryRecorder(flight_columns());
   RigidBodyDynamics dyn(rigid_body_model(scenario), 1);
-  const FastEllipsoid el = scenario.earth.shape == EarthShape::sphere
-                               ? FastEllipsoid::from_a_f(scenario.earth.sphere_radius_m, 0.0)
-                               : FastEllipsoid::from_a_f(wgs84::kA_m, wgs84::kF);
+  const FastEllipsoid el = fast_ellipsoid(scenario.earth);
   ArkodeIntegrator::Options options;
   options.rtol = scenario.arkode_rtol;
   options.atol = scenario.arkode_atol;

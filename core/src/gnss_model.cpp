@@ -66,8 +66,7 @@ GnssReceiver::GnssReceiver(const GnssConfig& config, const EarthModel& earth, co
                            std::uint64_t lane, std::uint64_t stream_base)
     : config_(config),
       earth_(earth),
-      ellipsoid_(earth.shape == EarthShape::sphere ? FastEllipsoid::from_a_f(earth.sphere_radius_m, 0.0)
-                                                   : FastEllipsoid::from_a_f(wgs84::kA_m, wgs84::kF)),
+      ellipsoid_(fast_ellipsoid(earth)),
       noise_(&noise),
       lane_(lane),
       stream_base_(stream_base) {

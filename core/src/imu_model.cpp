@@ -212,14 +212,13 @@ ImuSample ImuModel::measure_mean(double t_s, int n_samples, const Vec3& f_B_mps2
   // inside the interval) and the exact n-interval transition; kept for the last n (a window's
   // steps all use the same n).
   if (n_samples != mean_n_) {
-    auto gm = [&](double tau_s, double sigma, double& mean_factor, double& phi_n, double& drive) {
-      const double phi = std::exp(-dt_s_ / tau_s);
+    auto gm = [&](double phi, double tau_s, double sigma, double& mean_factor, double& phi_n, double& drive) {
       phi_n = std::exp(-n * dt_s_ / tau_s);
       mean_factor = phi < 1.0 ? (1.0 - phi_n) / (n * (1.0 - phi)) : 1.0;
       drive = sigma * std::sqrt(std::max(0.0, 1.0 - phi_n * phi_n));
     };
-    gm(gyro_tau_s_, gyro_gm_sigma_radps_, mean_gyro_[0], mean_gyro_[1], mean_gyro_[2]);
-    gm(accel_tau_s_, accel_gm_sigma_mps2_, mean_accel_[0], mean_accel_[1], mean_accel_[2]);
+    gm(gyro_phi_, gyro_tau_s_, gyro_gm_sigma_radps_, mean_gyro_[0], mean_gyro_[1], mean_gyro_[2]);
+    gm(accel_phi_, accel_tau_s_, accel_gm_sigma_mps2_, mean_accel_[0], mean_accel_[1], mean_accel_[2]);
     mean_n_ = n_samples;
   }
   const double g_mean = mean_gyro_[0], g_phi_n = mean_gyro_[1], g_drive = mean_gyro_[2];

@@ -339,8 +339,7 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   gimbal_sin_max = std::sin(v.engines.engine.gimbal_max_rad);
   for (const Vec3& g : v.engines.p_BoGimbal_B_m) engine_roll_arm_m.push_back(std::hypot(g.y(), g.z()));
   earth = m.environment.earth;
-  ellipsoid = earth.shape == EarthShape::sphere ? FastEllipsoid::from_a_f(earth.sphere_radius_m, 0.0)
-                                                : FastEllipsoid::from_a_f(wgs84::kA_m, wgs84::kF);
+  ellipsoid = fast_ellipsoid(earth);
   omega = earth.omega_radps();
 
   ScenarioConfig sc = m.environment;

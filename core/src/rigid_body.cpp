@@ -30,8 +30,7 @@ inline void dcm_from_unnormalised_quaternion(double qw, double qx, double qy, do
 
 RigidBodyDynamics::RigidBodyDynamics(RigidBodyModel model, int max_lanes)
     : model_(std::move(model)),
-      ellipsoid_(model_.earth.shape == EarthShape::sphere ? FastEllipsoid::from_a_f(model_.earth.sphere_radius_m, 0.0)
-                                                          : FastEllipsoid::from_a_f(wgs84::kA_m, wgs84::kF)),
+      ellipsoid_(fast_ellipsoid(model_.earth)),
       calm_(model_.wind.altitude_m.empty() ||
             [&] {
               for (const auto& v : model_.wind.v_wind_N_mps)

@@ -11,6 +11,7 @@
 ///
 /// Frames and points: see core/frames.h. `p_EP_E_m` is the position of a point P relative to the
 /// Earth's centre (origin of E), in E components.
+#include "core/fast_geodesy.h"
 #include "core/frames.h"
 
 namespace touchdown::core {
@@ -37,6 +38,13 @@ struct EarthModel {
   /// [rad/s] Earth rotation rate about E z: wgs84::kOmega_radps if rotating, else 0.
   double omega_radps() const;
 };
+
+/// The shape of `earth` in the form of the closed-form conversion (core/fast_geodesy.h): the
+/// WGS-84 ellipsoid, or the sphere (flattening 0: geocentric latitude, as geodetic_from_ecef).
+inline FastEllipsoid fast_ellipsoid(const EarthModel& earth) {
+  return earth.shape == EarthShape::sphere ? FastEllipsoid::from_a_f(earth.sphere_radius_m, 0.0)
+                                           : FastEllipsoid::from_a_f(wgs84::kA_m, wgs84::kF);
+}
 
 /// Geodetic coordinates (geocentric latitude for EarthShape::sphere).
 struct Geodetic {
