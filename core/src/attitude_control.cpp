@@ -1,5 +1,6 @@
 #include "core/attitude_control.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace touchdown::core {
@@ -69,6 +70,23 @@ void attitude_control_step(const AttitudeControlGains& g, std::size_t n, double 
     out.error_angle_rad[i] = angle;
     out.wn_radps[i] = wn;
   }
+}
+
+int rcs_phase_plane_sign(const RcsPhasePlane& p, double theta_rad, double w_radps, double alpha_radps2, double pulse_s) {
+  const double excess = std::fabs(theta_rad) - p.deadband_rad;
+  double w_cmd = 0.0;
+  if (excess > 0.0) {
+    double w_max = std::min(excess / p.gain_s, p.slew_rate_max_radps);
+    if (p.braking_fraction > 0.0 && alpha_radps2 > 0.0) {
+      w_max = std::min(w_max, std::sqrt(2.0 * p.braking_fraction * alpha_radps2 * excess));
+    }
+    w_cmd = std::copysign(w_max, theta_rad);
+  }
+  const double threshold = std::max(p.rate_deadband_radps, 0.5 * std::max(alpha_radps2, 0.0) * pulse_s);
+  const double err = w_cmd - w_radps;
+  if (err > threshold) return 1;
+  if (err < -threshold) return -1;
+  return 0;
 }
 
 }  // namespace touchdown::core

@@ -303,7 +303,8 @@ struct MissionBatch::Impl {
   void sense_and_navigate(double t, double h, int substeps);
   void gnc(double t, double h_gnc);
   void gnc_lane(int i, double t, double h_gnc);
-  void rcs_phase_plane(int i, const Vec3& d_B, bool roll_only, const Vec3& w_B);
+  /// RCS phase plane toward body direction d_B (roll axis only: rate damping), for a GNC step h_gnc.
+  void rcs_phase_plane(int i, const Vec3& d_B, bool roll_only, const Vec3& w_B, double h_gnc);
   void rcs_pitch_yaw_assist(int i, double excess_y_nm, double excess_z_nm);
   void check_end(int i, double t);
   void finish(int i, double t, Outcome outcome, const std::string& reason);
@@ -1088,10 +1089,12 @@ void MissionBatch::Impl::rcs_pitch_yaw_assist(int i, double excess_y_nm, double 
   }
 }
 
-void MissionBatch::Impl::rcs_phase_plane(int i, const Vec3& d_B, bool roll_only, const Vec3& w_B) {
-  // Per axis: commanded rate w_cmd = clamp(theta / k, +-slew), zero inside the attitude deadband;
-  // fire when the rate error leaves the rate deadband (phase-plane switching logic with a
-  // deadband; Wie, Space Vehicle Dynamics and Control, 2nd ed., sec. 7.6 on on-off control).
+void MissionBatch::Impl::rcs_phase_plane(int i, const Vec3& d_B, bool roll_only, const Vec3& w_B, double h_gnc) {
+  // Per axis: the phase plane of rcs_phase_plane_sign (core/attitude_control.h). Session 13: its
+  // commanded rate used to jump to deadband / k at the deadband's edge, and the coast chattered
+  // across the edge, about a pulse a second (the 400 kg of nitrogen gone in 28 of 2000 runs); the
+  // flip, without the braking curve, overshot its end by 10 deg and spent 80 kg coming back; and a
+  // roll pulse of 0.1 s (8 deg/s^2) crossed the +-0.29 deg/s rate deadband every time.
   const CoastConfig& cc = m.coast;
   Vec3 theta = Vec3::Zero();
   if (!roll_only) {
@@ -1101,18 +1104,6 @@ void MissionBatch::Impl::rcs_phase_plane(int i, const Vec3& d_B, bool roll_only,
     const double angle = std::atan2(s, d.x());
     if (s > 1e-12) theta = e / s * angle;
   }
-  Vec3 torque_sign = Vec3::Zero();
-  for (int a = 0; a < 3; ++a) {
-    if (roll_only && a != 0) continue;
-    double w_cmd = std::fabs(theta[a]) > cc.deadband_rad ? clamp(theta[a] / cc.phase_plane_gain_s, -cc.slew_rate_max_radps,
-                                                                   cc.slew_rate_max_radps)
-                                                         : 0.0;
-    const double err = w_cmd - w_B[a];
-    if (err > cc.rate_deadband_radps) torque_sign[a] = 1.0;
-    if (err < -cc.rate_deadband_radps) torque_sign[a] = -1.0;
-  }
-  // Thruster selection: fire j when its moment, normalised per axis by the largest available,
-  // points along the wanted torque signs (each fired thruster helps; cross terms cancel in pairs).
   const Vec3 cg(dyn->cg_B_m(0)[i], dyn->cg_B_m(1)[i], dyn->cg_B_m(2)[i]);
   const RcsConfig& rc = rcs->config();
   Vec3 max_axis = Vec3::Constant(1e-9);
@@ -1122,6 +1113,25 @@ void MissionBatch::Impl::rcs_phase_plane(int i, const Vec3& d_B, bool roll_only,
     moments[j] = (rc.thrusters[j].p_BoThruster_B_m - cg).cross(rc.thrusters[j].direction_B * rc.thrust_n);
     for (int a = 0; a < 3; ++a) max_axis[a] = std::max(max_axis[a], std::fabs(moments[j][a]));
   }
+  const std::size_t ui = static_cast<std::size_t>(i);
+  const double inertia[3] = {i_xx[ui], i_yy[ui], i_zz[ui]};
+  const RcsPhasePlane pp{cc.deadband_rad, cc.rate_deadband_radps, cc.phase_plane_gain_s, cc.slew_rate_max_radps,
+                         cc.braking_fraction};
+  // The shortest pulse: a step, at least the minimum on-time (the RCS fires whole steps).
+  const double pulse_s = std::max(h_gnc, rc.min_on_time_s);
+  Vec3 torque_sign = Vec3::Zero();
+  for (int a = 0; a < 3; ++a) {
+    if (roll_only && a != 0) continue;
+    // Angular acceleration of a firing on this axis alone (the thrusters selected below).
+    double torque = 0.0;
+    for (const Vec3& mj : moments) {
+      if (mj[a] > 0.5 * max_axis[a]) torque += mj[a];
+    }
+    const double alpha = inertia[a] > 0.0 ? torque / inertia[a] : 0.0;
+    torque_sign[a] = rcs_phase_plane_sign(pp, theta[a], w_B[a], alpha, pulse_s);
+  }
+  // Thruster selection: fire j when its moment, normalised per axis by the largest available,
+  // points along the wanted torque signs (each fired thruster helps; cross terms cancel in pairs).
   for (std::size_t j = 0; j < rc.thrusters.size(); ++j) {
     double score = 0;
     for (int a = 0; a < 3; ++a) score += torque_sign[a] * moments[j][a] / max_axis[a];
@@ -1972,9 +1982,9 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
                                      : 0.0;
   }
   if (rcs_hold) {
-    rcs_phase_plane(i, d_B, false, w_B);
+    rcs_phase_plane(i, d_B, false, w_B, h_gnc);
   } else if (rcs_roll || auth_x <= 0.0) {
-    rcs_phase_plane(i, d_B, true, w_B);
+    rcs_phase_plane(i, d_B, true, w_B, h_gnc);
   } else {
     for (int j = 0; j < rcs->n_thrusters(); ++j) rcs->command(j)[i] = 0.0;
   }

@@ -30,6 +30,7 @@ struct NumberField {
 bool positive(double v) { return v > 0; }
 bool non_negative(double v) { return v >= 0; }
 bool fraction(double v) { return v > 0 && v <= 1; }
+bool unit_interval(double v) { return v >= 0 && v <= 1; }
 bool any(double) { return true; }
 
 /// Reads the fields of `table` (all optional: the defaults stay) and rejects unknown keys (the
@@ -145,7 +146,8 @@ void parse_coast(TomlReader& reader, const toml::table& t, CoastConfig& c) {
                {"rate_deadband_dps", &c.rate_deadband_radps, kDegToRad, positive, "> 0 deg/s", "deg/s"},
                {"phase_plane_gain_s", &c.phase_plane_gain_s, 1.0, positive, "> 0 s", "seconds"},
                {"flip_done_error_deg", &c.flip_done_error_rad, kDegToRad, positive, "> 0 deg", "degrees"},
-               {"flip_done_rate_dps", &c.flip_done_rate_radps, kDegToRad, positive, "> 0 deg/s", "deg/s"}});
+               {"flip_done_rate_dps", &c.flip_done_rate_radps, kDegToRad, positive, "> 0 deg/s", "deg/s"},
+               {"braking_fraction", &c.braking_fraction, 1.0, unit_interval, "in [0, 1]", "fraction"}});
 }
 
 void parse_boostback(TomlReader& reader, const toml::table& t, BoostbackConfig& b, int n_engines) {

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -198,6 +199,98 @@ TEST(AttitudeControl, LanesAreIndependentAndSchedulingIsCappedByAuthority) {
   // Lane 2: huge aero stiffness asks for wn = 2 * 10 rad/s, capped by authority sqrt(1e6 / (1e6 0.1)).
   EXPECT_NEAR(wn[2], std::sqrt(10.0), 1e-12);
   EXPECT_LE(std::hypot(my[2], mz[2]), 1e6 * (1 + 1e-12));
+}
+
+// ---- RCS phase plane (on-off control of one axis) ----------------------------------------------
+
+/// One rigid axis under rcs_phase_plane_sign, decided every step of h_s and fired for the whole
+/// step (as the mission's RCS does): theta is the rotation still to go (theta' = w_target - w).
+struct AxisRun {
+  double theta_rad;
+  double w_radps;
+  int pulses = 0;             ///< firings that start after a step without one or the other way
+  double firing_s = 0;        ///< total firing time
+  double max_abs_theta_after_rad = 0;  ///< largest |theta| once it first fell within `near_rad`
+};
+
+AxisRun run_axis(const RcsPhasePlane& p, double theta0_rad, double w0_radps, double alpha_radps2, double h_s,
+                 double duration_s, double w_target_radps = 0.0, double pulse_s = -1.0, double near_rad = 0.0,
+                 bool roll_only = false) {
+  AxisRun r{theta0_rad, w0_radps};
+  if (pulse_s < 0) pulse_s = h_s;
+  int last = 0;
+  bool near = false;
+  for (double t = 0; t < duration_s; t += h_s) {
+    const int s = rcs_phase_plane_sign(p, roll_only ? 0.0 : r.theta_rad, r.w_radps, alpha_radps2, pulse_s);
+    if (s != 0 && s != last) ++r.pulses;
+    if (s != 0) r.firing_s += h_s;
+    last = s;
+    const double a = s * alpha_radps2;
+    r.theta_rad += (w_target_radps - r.w_radps) * h_s - 0.5 * a * h_s * h_s;
+    r.w_radps += a * h_s;
+    near = near || std::fabs(r.theta_rad) < near_rad;
+    if (near) r.max_abs_theta_after_rad = std::max(r.max_abs_theta_after_rad, std::fabs(r.theta_rad));
+  }
+  return r;
+}
+
+TEST(RcsPhasePlane, TheBrakingCurveEndsA180DegreeSlewWithoutOvershoot) {
+  // The flip of the reference booster: 180 deg on an axis with 1 deg/s^2 of RCS authority (two
+  // thrusters, 60 t), the 8 deg/s slew limit, decided at 10 Hz. Along the braking curve (70 % of
+  // the authority) the error comes down to the deadband and stays there; along the linear line
+  // alone (rate = error / 3 s asks for 2.7 deg/s^2 of braking) the body overshoots by degrees.
+  // (In the mission's two-axis flip the overshoot was 10 deg, and the braking curve also saved
+  // 30 kg of its 230 kg of nitrogen; on one axis the firing time is about the same.)
+  RcsPhasePlane p;
+  const double alpha = 1.0 * kDeg;
+  const AxisRun braked = run_axis(p, 180 * kDeg, 0.0, alpha, 0.1, 60.0, 0.0, -1.0, 3.0 * kDeg);
+  p.braking_fraction = 0.0;
+  const AxisRun linear = run_axis(p, 180 * kDeg, 0.0, alpha, 0.1, 60.0, 0.0, -1.0, 3.0 * kDeg);
+  EXPECT_LT(braked.max_abs_theta_after_rad, 3.0 * kDeg);
+  EXPECT_LT(std::fabs(braked.theta_rad), 3.0 * kDeg);
+  EXPECT_GT(linear.max_abs_theta_after_rad, 5.0 * kDeg);
+  // The ideal: 8 s up to 8 deg/s and 8 s down; the braking curve adds little to it.
+  EXPECT_LT(braked.firing_s, 20.0);
+}
+
+TEST(RcsPhasePlane, APulseLargerThanTwiceTheRateDeadbandDoesNotChatterAcrossIt) {
+  // Roll of the reference booster in the coast: four thrusters on 1.83 m give 8.4 deg/s^2; a
+  // 0.1 s pulse changes the rate by 0.84 deg/s, more than twice the 0.29 deg/s rate deadband.
+  // Firing whenever the rate leaves the deadband (the threshold without the half-pulse rule,
+  // pulse_s = 0 here) crosses it with every pulse, for ever; with the rule one pulse stops it.
+  const RcsPhasePlane p;
+  const double alpha = 8.4 * kDeg;
+  const AxisRun rule = run_axis(p, 0.0, 0.5 * kDeg, alpha, 0.1, 100.0, 0.0, 0.1, 0.0, true);
+  const AxisRun no_rule = run_axis(p, 0.0, 0.5 * kDeg, alpha, 0.1, 100.0, 0.0, 0.0, 0.0, true);
+  EXPECT_LE(rule.pulses, 1);
+  EXPECT_LE(std::fabs(rule.w_radps), 0.5 * alpha * 0.1 + 1e-12);
+  EXPECT_GT(no_rule.pulses, 100);
+}
+
+TEST(RcsPhasePlane, HoldingAMovingTargetFiresRarely) {
+  // The coast: the retrograde direction turns at about 0.25 deg/s under gravity; the body holds it
+  // within the 2 deg deadband at 1 deg/s^2 and 10 Hz. The commanded rate grows from zero at the
+  // deadband's edge, so the body settles onto the target's rate with a few pulses. (Session 12's
+  // law jumped to deadband / 3 s = 0.67 deg/s there: see the reference below, about a pulse a
+  // second.)
+  const RcsPhasePlane p;
+  const double alpha = 1.0 * kDeg, w_target = 0.25 * kDeg;
+  const AxisRun hold = run_axis(p, 0.0, 0.0, alpha, 0.1, 200.0, w_target);
+  EXPECT_LT(hold.pulses, 15);
+  EXPECT_LT(std::fabs(hold.theta_rad), p.deadband_rad + 1.0 * kDeg);
+  // Reference: the jump at the edge.
+  double theta = 0, w = 0;
+  int pulses = 0, last = 0;
+  for (double t = 0; t < 200.0; t += 0.1) {
+    const double w_cmd = std::fabs(theta) > p.deadband_rad ? std::clamp(theta / p.gain_s, -0.14, 0.14) : 0.0;
+    const double err = w_cmd - w;
+    const int s = err > p.rate_deadband_radps ? 1 : err < -p.rate_deadband_radps ? -1 : 0;
+    if (s != 0 && s != last) ++pulses;
+    last = s;
+    theta += (w_target - w) * 0.1 - 0.5 * s * alpha * 0.01;
+    w += s * alpha * 0.1;
+  }
+  EXPECT_GT(pulses, 3 * hold.pulses);
 }
 
 }  // namespace

@@ -371,6 +371,35 @@ TEST(Mission, NominalTimelineAndLoads) {
   EXPECT_TRUE(entry_logged);
 }
 
+TEST(Mission, TheFlipStopsWithoutOvershootAndTheCoastHoldsOnLittleNitrogen) {
+  // The nominal drone-ship flight's RCS: the flip (180 deg on two axes) stops along the phase
+  // plane's braking curve, and the coast holds the retrograde direction as it turns under gravity.
+  // Session 12's law overshot the flip's end by 13 deg, spent 50 kg in the coast chattering at
+  // the deadband's edge and landed with 97 kg of the 400 kg; now 190 kg are left.
+  const MissionConfig m = load_mission(source("data/missions/asds.toml"));
+  MissionOptions options;
+  options.record_trajectory = {true};
+  MissionBatch batch(m, {LaneInputs{}}, options);
+  batch.run();
+  const TrajectoryRecorder& tr = *batch.trajectory(0);
+  const std::vector<double>& phase = column_named(tr, "phase");
+  const std::vector<double>& error = column_named(tr, "att_err_deg");
+  const std::vector<double>& gas = column_named(tr, "rcs_gas_kg");
+  const std::size_t flip = first_sample_in(tr, MissionPhase::flip), coast = first_sample_in(tr, MissionPhase::coast);
+  const std::size_t entry = first_sample_in(tr, MissionPhase::entry_burn);
+  ASSERT_LT(flip, coast);
+  ASSERT_LT(coast, entry);
+  ASSERT_LT(entry, phase.size());
+  std::size_t k = flip;
+  while (k < coast && error[k] < 90.0) ++k;  // the flip's start, before its first step
+  while (k < coast && error[k] >= 10.0) ++k;
+  ASSERT_LT(k, coast);
+  for (; k < entry; ++k) EXPECT_LT(error[k], 10.0) << "sample " << k << ", phase " << phase[k];
+  EXPECT_LT(gas[coast] - gas[entry], 20.0);
+  EXPECT_GT(batch.record(0).rcs_gas_left_kg, 150.0);
+  expect_issue4_landing(batch.record(0));
+}
+
 TEST(Mission, DescentPredictorForeseesWhereAnUnsteeredBoosterComesDown) {
   // The entry burn aims the predictor's landing point (rotating Earth, drag of body and fins with
   // the in-flight drag scale, the landing burn as a gravity turn). With the grid-fin steering off

@@ -91,4 +91,25 @@ void attitude_control_step(const AttitudeControlGains& gains, std::size_t n, dou
                            const AttitudeControlInputs& in, const AttitudeControlState& state,
                            const AttitudeControlOutputs& out);
 
+/// On-off (RCS) attitude control of one axis: phase-plane switching logic with a deadband (Wie,
+/// Space Vehicle Dynamics and Control, 2nd ed., sec. 7.6). The commanded rate is zero inside the
+/// attitude deadband and, outside it, min(e / gain, sqrt(2 f alpha e), slew) toward the target, with
+/// e = |theta| - deadband (continuous at the deadband's edge; the braking curve, f > 0, lets a slew
+/// stop within f of the axis's angular acceleration alpha). The axis fires toward the commanded
+/// rate when the rate error exceeds the rate deadband, and at least half the rate change of the
+/// shortest pulse (alpha pulse_s): a pulse then always leaves a smaller rate error than it found,
+/// so an axis whose minimum impulse exceeds twice the rate deadband does not chatter across it.
+struct RcsPhasePlane {
+  double deadband_rad = 0.035;         ///< [rad] attitude deadband
+  double rate_deadband_radps = 0.005;  ///< [rad/s] rate deadband
+  double gain_s = 3.0;                 ///< [s] linear switching line: rate = e / gain
+  double slew_rate_max_radps = 0.14;   ///< [rad/s] commanded rate limit
+  double braking_fraction = 0.7;       ///< f; 0: no braking curve
+};
+
+/// Torque sign (-1, 0 or +1) for an axis at attitude error theta_rad (the rotation still to go,
+/// positive: a positive rate closes it) and rate w_radps, with angular acceleration alpha_radps2
+/// when firing and a shortest pulse of pulse_s.
+int rcs_phase_plane_sign(const RcsPhasePlane& p, double theta_rad, double w_radps, double alpha_radps2, double pulse_s);
+
 }  // namespace touchdown::core

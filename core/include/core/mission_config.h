@@ -97,6 +97,11 @@ struct CoastConfig {
   double deadband_rad = 0.035;             ///< [rad] attitude deadband (2 deg)
   double rate_deadband_radps = 0.005;      ///< [rad/s] rate deadband
   double phase_plane_gain_s = 3.0;         ///< [s] switching line e + k w (slew time constant)
+  /// Fraction f of the RCS's angular acceleration alpha on an axis that the commanded rate may
+  /// need to stop: the rate is at most sqrt(2 f alpha (|theta| - deadband)), a braking curve (0
+  /// turns it off, leaving the linear line and the slew limit, which overshot the flip's end by
+  /// 10 deg and spent 80 kg of gas coming back).
+  double braking_fraction = 0.7;
   double flip_done_error_rad = 0.087;      ///< [rad] flip complete below this pointing error (5 deg)
   double flip_done_rate_radps = 0.02;      ///< [rad/s] ... and this rate
 };
