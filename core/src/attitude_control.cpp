@@ -72,6 +72,15 @@ void attitude_control_step(const AttitudeControlGains& g, std::size_t n, double 
   }
 }
 
+namespace {
+/// Fraction of the shortest pulse's rate change the rate error must exceed before the axis fires.
+/// Above 0.5 a pulse leaves a smaller error than it found; at exactly 0.5 the rate after a pulse
+/// sits on the other threshold, and the estimated rate's noise and the error of the modelled
+/// angular acceleration fired it back and forth (one run of 2000 with the flip at 0.1 s steps
+/// emptied its tank in the coast that way, roll rate +-0.33 deg/s). 0.6 leaves 0.2 of a pulse.
+constexpr double kRcsPulseThresholdFraction = 0.6;
+}  // namespace
+
 int rcs_phase_plane_sign(const RcsPhasePlane& p, double theta_rad, double w_radps, double alpha_radps2, double pulse_s) {
   const double excess = std::fabs(theta_rad) - p.deadband_rad;
   double w_cmd = 0.0;
@@ -82,7 +91,7 @@ int rcs_phase_plane_sign(const RcsPhasePlane& p, double theta_rad, double w_radp
     }
     w_cmd = std::copysign(w_max, theta_rad);
   }
-  const double threshold = std::max(p.rate_deadband_radps, 0.5 * std::max(alpha_radps2, 0.0) * pulse_s);
+  const double threshold = std::max(p.rate_deadband_radps, kRcsPulseThresholdFraction * std::max(alpha_radps2, 0.0) * pulse_s);
   const double err = w_cmd - w_radps;
   if (err > threshold) return 1;
   if (err < -threshold) return -1;

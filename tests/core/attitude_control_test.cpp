@@ -215,13 +215,15 @@ struct AxisRun {
 
 AxisRun run_axis(const RcsPhasePlane& p, double theta0_rad, double w0_radps, double alpha_radps2, double h_s,
                  double duration_s, double w_target_radps = 0.0, double pulse_s = -1.0, double near_rad = 0.0,
-                 bool roll_only = false) {
+                 bool roll_only = false, double rate_error_radps = 0.0) {
   AxisRun r{theta0_rad, w0_radps};
   if (pulse_s < 0) pulse_s = h_s;
   int last = 0;
   bool near = false;
   for (double t = 0; t < duration_s; t += h_s) {
-    const int s = rcs_phase_plane_sign(p, roll_only ? 0.0 : r.theta_rad, r.w_radps, alpha_radps2, pulse_s);
+    // The rate as estimated: off by rate_error_radps, always away from zero (the worst case).
+    const double w_est = r.w_radps + std::copysign(rate_error_radps, r.w_radps);
+    const int s = rcs_phase_plane_sign(p, roll_only ? 0.0 : r.theta_rad, w_est, alpha_radps2, pulse_s);
     if (s != 0 && s != last) ++r.pulses;
     if (s != 0) r.firing_s += h_s;
     last = s;
@@ -256,15 +258,27 @@ TEST(RcsPhasePlane, TheBrakingCurveEndsA180DegreeSlewWithoutOvershoot) {
 TEST(RcsPhasePlane, APulseLargerThanTwiceTheRateDeadbandDoesNotChatterAcrossIt) {
   // Roll of the reference booster in the coast: four thrusters on 1.83 m give 8.4 deg/s^2; a
   // 0.1 s pulse changes the rate by 0.84 deg/s, more than twice the 0.29 deg/s rate deadband.
-  // Firing whenever the rate leaves the deadband (the threshold without the half-pulse rule,
-  // pulse_s = 0 here) crosses it with every pulse, for ever; with the rule one pulse stops it.
+  // Firing whenever the rate leaves the deadband (the threshold without the pulse rule, pulse_s =
+  // 0 here) crosses it with every pulse, for ever; with the rule one pulse stops it.
   const RcsPhasePlane p;
   const double alpha = 8.4 * kDeg;
   const AxisRun rule = run_axis(p, 0.0, 0.5 * kDeg, alpha, 0.1, 100.0, 0.0, 0.1, 0.0, true);
   const AxisRun no_rule = run_axis(p, 0.0, 0.5 * kDeg, alpha, 0.1, 100.0, 0.0, 0.0, 0.0, true);
   EXPECT_LE(rule.pulses, 1);
-  EXPECT_LE(std::fabs(rule.w_radps), 0.5 * alpha * 0.1 + 1e-12);
+  EXPECT_LE(std::fabs(rule.w_radps), 0.6 * alpha * 0.1 + 1e-12);
   EXPECT_GT(no_rule.pulses, 100);
+}
+
+TEST(RcsPhasePlane, AnEstimatedRateOffByATenthOfAPulseDoesNotFireBackAndForth) {
+  // The same roll axis, its rate estimate 0.1 pulse too far from zero. With the threshold at half
+  // a pulse (emulated: pulse_s 5/6 of the step) a pulse from just above it lands just above the
+  // opposite one as estimated, and it fires back for ever; at 0.6 of a pulse it stops.
+  const RcsPhasePlane p;
+  const double alpha = 8.4 * kDeg, pulse = alpha * 0.1;
+  const AxisRun rule = run_axis(p, 0.0, 0.52 * pulse, alpha, 0.1, 100.0, 0.0, 0.1, 0.0, true, 0.1 * pulse);
+  const AxisRun half = run_axis(p, 0.0, 0.52 * pulse, alpha, 0.1, 100.0, 0.0, 0.1 * 5.0 / 6.0, 0.0, true, 0.1 * pulse);
+  EXPECT_LE(rule.pulses, 1);
+  EXPECT_GT(half.pulses, 100);
 }
 
 TEST(RcsPhasePlane, HoldingAMovingTargetFiresRarely) {

@@ -96,9 +96,10 @@ void attitude_control_step(const AttitudeControlGains& gains, std::size_t n, dou
 /// attitude deadband and, outside it, min(e / gain, sqrt(2 f alpha e), slew) toward the target, with
 /// e = |theta| - deadband (continuous at the deadband's edge; the braking curve, f > 0, lets a slew
 /// stop within f of the axis's angular acceleration alpha). The axis fires toward the commanded
-/// rate when the rate error exceeds the rate deadband, and at least half the rate change of the
-/// shortest pulse (alpha pulse_s): a pulse then always leaves a smaller rate error than it found,
-/// so an axis whose minimum impulse exceeds twice the rate deadband does not chatter across it.
+/// rate when the rate error exceeds the rate deadband, and 0.6 of the rate change of the shortest
+/// pulse (alpha pulse_s): a pulse then always leaves a smaller rate error than it found (with a
+/// margin of 0.2 pulse for the estimate's noise), so an axis whose minimum impulse exceeds twice
+/// the rate deadband does not chatter across it.
 struct RcsPhasePlane {
   double deadband_rad = 0.035;         ///< [rad] attitude deadband
   double rate_deadband_radps = 0.005;  ///< [rad/s] rate deadband
