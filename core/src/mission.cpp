@@ -7,6 +7,7 @@
 
 #include "core/atmosphere.h"
 #include "core/attitude_control.h"
+#include "core/body_aero.h"
 #include "core/fast_geodesy.h"
 #include "core/flight.h"
 #include "core/grid_fins.h"
@@ -137,20 +138,6 @@ std::vector<ColumnSpec> mission_columns(int n_engines, int n_fins) {
 // -------------------------------------------------------------------------------------------------
 // Engine internals
 // -------------------------------------------------------------------------------------------------
-
-namespace {
-
-/// Indices of CA, CN and Cm in the vehicle's body table (-1 where absent), looked up once per batch:
-/// the GNC below asks for them several times per lane and step, and a name search per call was 1 %
-/// of a campaign's CPU (string compares).
-struct BodyCoefficients {
-  int ca = -1, cn = -1, cm = -1;
-};
-BodyCoefficients body_coefficients(const aerodb::AeroTable& table) {
-  return {table.coefficient_index("CA"), table.coefficient_index("CN"), table.coefficient_index("Cm")};
-}
-
-}  // namespace
 
 struct MissionBatch::Impl {
   MissionConfig m;
@@ -1237,55 +1224,6 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
         for (int f = 0; f < n_fins; ++f) fins->deflection_command_rad(f)[i] = 0.0;
   }
 }
-
-
-namespace {
-
-/// Body-axis pitching-moment slope about the CG [N m / rad] at the total angle of attack
-/// `alpha_t_rad` from two table lookups (positive: statically unstable), for the gain schedule.
-double aero_stiffness_nmprad(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach,
-                             double alpha_t_rad, double qbar_pa, double cg_x_m) {
-  const aerodb::AeroMetadata& md = table.metadata();
-  const int i_cn = ix.cn;
-  const int i_cm = ix.cm;
-  if (i_cn < 0 || i_cm < 0 || !md.mrp_B_m) return 0.0;
-  std::array<double, aerodb::AeroTable::kMaxCoefficients> a{}, b{};
-  const double d = 0.03;
-  const double lo = std::max(alpha_t_rad - d, 0.0), hi = std::min(alpha_t_rad + d, std::numbers::pi);
-  table.lookup_one(mach, lo, 0.0, std::span<double>(a.data(), table.n_coefficients()), aerodb::OutOfRange::kClamp);
-  table.lookup_one(mach, hi, 0.0, std::span<double>(b.data(), table.n_coefficients()), aerodb::OutOfRange::kClamp);
-  const double arm = (*md.mrp_B_m)[0] - cg_x_m;
-  const double cm_lo = a[static_cast<std::size_t>(i_cm)] + a[static_cast<std::size_t>(i_cn)] * arm / md.ref_length_m;
-  const double cm_hi = b[static_cast<std::size_t>(i_cm)] + b[static_cast<std::size_t>(i_cn)] * arm / md.ref_length_m;
-  return qbar_pa * md.ref_area_m2 * md.ref_length_m * (cm_hi - cm_lo) / (hi - lo);
-}
-
-/// [N m] Aerodynamic moment about the CG, body axes, of the body (without fins) for the velocity
-/// relative to the air `v_air_B` [m/s], as the derivative computes it for an axisymmetric table
-/// (core/rigid_body.h): the attitude controller's feedforward term.
-Vec3 body_aero_moment_B_nm(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach, const Vec3& v_air_B,
-                           double qbar_pa, const Vec3& cg_B_m) {
-  const aerodb::AeroMetadata& md = table.metadata();
-  const int i_ca = ix.ca, i_cn = ix.cn;
-  const int i_cm = ix.cm;
-  const double speed = v_air_B.norm();
-  if (i_ca < 0 || i_cn < 0 || i_cm < 0 || !md.mrp_B_m || speed < 1.0 || qbar_pa <= 0.0) return Vec3::Zero();
-  const double cross = std::hypot(v_air_B.y(), v_air_B.z());
-  const double alpha_t = std::atan2(cross, v_air_B.x());
-  const double sin_phi = cross > 1e-9 ? v_air_B.y() / cross : 0.0;
-  const double cos_phi = cross > 1e-9 ? v_air_B.z() / cross : 1.0;
-  std::array<double, aerodb::AeroTable::kMaxCoefficients> c{};
-  table.lookup_one(mach, alpha_t, 0.0, std::span<double>(c.data(), table.n_coefficients()), aerodb::OutOfRange::kClamp);
-  const double ca = c[static_cast<std::size_t>(i_ca)], cn = c[static_cast<std::size_t>(i_cn)];
-  const double cm = c[static_cast<std::size_t>(i_cm)];
-  const double qs = qbar_pa * md.ref_area_m2;
-  const Vec3 f(-qs * ca, qs * cn * sin_phi, -qs * cn * cos_phi);
-  const Vec3 m_mrp(0.0, qs * md.ref_length_m * cm * cos_phi, -qs * md.ref_span_m * cm * sin_phi);
-  const Vec3 arm = Vec3((*md.mrp_B_m)[0], (*md.mrp_B_m)[1], (*md.mrp_B_m)[2]) - cg_B_m;
-  return m_mrp + arm.cross(f);
-}
-
-}  // namespace
 
 void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
   const std::size_t ui = static_cast<std::size_t>(i);

@@ -1,0 +1,39 @@
+#pragma once
+/// The body's aerodynamic force and moment as the GNC models them: the vehicle's axisymmetric
+/// table (CA, CN, Cm against the total angle of attack, at beta = 0) resolved into body axes the
+/// way RigidBodyDynamics does (core/rigid_body.h), without the per-run dispersion scales the GNC
+/// does not know, and without the grid fins. Used for the attitude loop's feedforward and gain
+/// schedule, the holdable cone and the in-flight wind estimate (core/src/mission.cpp).
+/// Validity: the table's range (clamped outside it); quasi-steady (no rate damping).
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "aerodb/aero_table.h"
+
+namespace touchdown::core {
+
+/// Indices of CA, CN and Cm in the vehicle's body table (-1 where absent), looked up once per batch:
+/// the GNC asks for them several times per lane and step, and a name search per call was 1 % of a
+/// campaign's CPU (string compares).
+struct BodyCoefficients {
+  int ca = -1, cn = -1, cm = -1;
+};
+BodyCoefficients body_coefficients(const aerodb::AeroTable& table);
+
+/// Body-axis pitching-moment slope about the CG [N m / rad] at the total angle of attack
+/// `alpha_t_rad` from two table lookups (positive: statically unstable), for the gain schedule.
+double aero_stiffness_nmprad(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach,
+                             double alpha_t_rad, double qbar_pa, double cg_x_m);
+
+/// [N m] Aerodynamic moment about the CG `cg_B_m`, body axes, of the body for the velocity
+/// relative to the air `v_air_B` [m/s] (zero below 1 m/s or without dynamic pressure).
+Eigen::Vector3d body_aero_moment_B_nm(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach,
+                                      const Eigen::Vector3d& v_air_B, double qbar_pa, const Eigen::Vector3d& cg_B_m);
+
+/// [N] Aerodynamic force of the body, body axes, for the velocity relative to the air `v_air_B`.
+/// The normal force lies in the plane of x_B and the crossflow, against the crossflow for CN > 0:
+/// (-q S CA, -q S CN sin(phi), -q S CN cos(phi)) with phi = atan2(v_y, v_z), as in the dynamics.
+Eigen::Vector3d body_aero_force_B_n(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach,
+                                    const Eigen::Vector3d& v_air_B, double qbar_pa);
+
+}  // namespace touchdown::core

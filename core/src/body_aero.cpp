@@ -1,0 +1,75 @@
+#include "core/body_aero.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <span>
+
+namespace touchdown::core {
+
+using Vec3 = Eigen::Vector3d;
+
+BodyCoefficients body_coefficients(const aerodb::AeroTable& table) {
+  return {table.coefficient_index("CA"), table.coefficient_index("CN"), table.coefficient_index("Cm")};
+}
+
+double aero_stiffness_nmprad(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach,
+                             double alpha_t_rad, double qbar_pa, double cg_x_m) {
+  const aerodb::AeroMetadata& md = table.metadata();
+  const int i_cn = ix.cn;
+  const int i_cm = ix.cm;
+  if (i_cn < 0 || i_cm < 0 || !md.mrp_B_m) return 0.0;
+  std::array<double, aerodb::AeroTable::kMaxCoefficients> a{}, b{};
+  const double d = 0.03;
+  const double lo = std::max(alpha_t_rad - d, 0.0), hi = std::min(alpha_t_rad + d, std::numbers::pi);
+  table.lookup_one(mach, lo, 0.0, std::span<double>(a.data(), table.n_coefficients()), aerodb::OutOfRange::kClamp);
+  table.lookup_one(mach, hi, 0.0, std::span<double>(b.data(), table.n_coefficients()), aerodb::OutOfRange::kClamp);
+  const double arm = (*md.mrp_B_m)[0] - cg_x_m;
+  const double cm_lo = a[static_cast<std::size_t>(i_cm)] + a[static_cast<std::size_t>(i_cn)] * arm / md.ref_length_m;
+  const double cm_hi = b[static_cast<std::size_t>(i_cm)] + b[static_cast<std::size_t>(i_cn)] * arm / md.ref_length_m;
+  return qbar_pa * md.ref_area_m2 * md.ref_length_m * (cm_hi - cm_lo) / (hi - lo);
+}
+
+Vec3 body_aero_moment_B_nm(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach, const Vec3& v_air_B,
+                           double qbar_pa, const Vec3& cg_B_m) {
+  const aerodb::AeroMetadata& md = table.metadata();
+  const int i_ca = ix.ca, i_cn = ix.cn;
+  const int i_cm = ix.cm;
+  const double speed = v_air_B.norm();
+  if (i_ca < 0 || i_cn < 0 || i_cm < 0 || !md.mrp_B_m || speed < 1.0 || qbar_pa <= 0.0) return Vec3::Zero();
+  const double cross = std::hypot(v_air_B.y(), v_air_B.z());
+  const double alpha_t = std::atan2(cross, v_air_B.x());
+  const double sin_phi = cross > 1e-9 ? v_air_B.y() / cross : 0.0;
+  const double cos_phi = cross > 1e-9 ? v_air_B.z() / cross : 1.0;
+  std::array<double, aerodb::AeroTable::kMaxCoefficients> c{};
+  table.lookup_one(mach, alpha_t, 0.0, std::span<double>(c.data(), table.n_coefficients()), aerodb::OutOfRange::kClamp);
+  const double ca = c[static_cast<std::size_t>(i_ca)], cn = c[static_cast<std::size_t>(i_cn)];
+  const double cm = c[static_cast<std::size_t>(i_cm)];
+  const double qs = qbar_pa * md.ref_area_m2;
+  // The side force against the crossflow, as RigidBodyDynamics resolves it (C_S = -C_N sin(phi)).
+  // Until session 13 this had +q S C_N sin(phi): the feedforward's normal-force transfer had the
+  // wrong sign for a crossflow along y_B.
+  const Vec3 f(-qs * ca, -qs * cn * sin_phi, -qs * cn * cos_phi);
+  const Vec3 m_mrp(0.0, qs * md.ref_length_m * cm * cos_phi, -qs * md.ref_span_m * cm * sin_phi);
+  const Vec3 arm = Vec3((*md.mrp_B_m)[0], (*md.mrp_B_m)[1], (*md.mrp_B_m)[2]) - cg_B_m;
+  return m_mrp + arm.cross(f);
+}
+
+Vec3 body_aero_force_B_n(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach, const Vec3& v_air_B,
+                         double qbar_pa) {
+  const aerodb::AeroMetadata& md = table.metadata();
+  const double speed = v_air_B.norm();
+  if (ix.ca < 0 || ix.cn < 0 || speed < 1.0 || qbar_pa <= 0.0) return Vec3::Zero();
+  const double cross = std::hypot(v_air_B.y(), v_air_B.z());
+  const double alpha_t = std::atan2(cross, v_air_B.x());
+  const double sin_phi = cross > 1e-9 ? v_air_B.y() / cross : 0.0;
+  const double cos_phi = cross > 1e-9 ? v_air_B.z() / cross : 1.0;
+  std::array<double, aerodb::AeroTable::kMaxCoefficients> c{};
+  table.lookup_one(mach, alpha_t, 0.0, std::span<double>(c.data(), table.n_coefficients()), aerodb::OutOfRange::kClamp);
+  const double qs = qbar_pa * md.ref_area_m2;
+  return Vec3(-qs * c[static_cast<std::size_t>(ix.ca)], -qs * c[static_cast<std::size_t>(ix.cn)] * sin_phi,
+              -qs * c[static_cast<std::size_t>(ix.cn)] * cos_phi);
+}
+
+}  // namespace touchdown::core

@@ -1,0 +1,77 @@
+// The GNC's model of the body's aerodynamic force and moment (core/body_aero.h): an axisymmetric
+// body's loads turn with the crossflow about x_B, and the side force is resolved as the dynamics
+// resolves it (C_S = -C_N sin(phi)).
+#include "core/body_aero.h"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+#include <span>
+
+#include "core/vehicle_config.h"
+
+namespace touchdown::core {
+namespace {
+
+using Vec3 = Eigen::Vector3d;
+
+const VehicleConfig& booster() {
+  static const VehicleConfig v =
+      load_vehicle(std::filesystem::path(TOUCHDOWN_SOURCE_DIR) / "data/vehicles/booster.toml");
+  return v;
+}
+
+/// The rotation by `angle` about x_B.
+Vec3 about_x(const Vec3& v, double angle) {
+  const double c = std::cos(angle), s = std::sin(angle);
+  return {v.x(), c * v.y() - s * v.z(), s * v.y() + c * v.z()};
+}
+
+TEST(BodyAero, LoadsTurnWithTheCrossflowAboutTheBodyAxis) {
+  // Engine first at 250 m/s with 20 m/s of crossflow, its plane turned about x_B in 30 deg steps:
+  // the force and the moment about a CG on the axis turn with it (the session-12 model had the
+  // side force's sign flipped, so its loads for a crossflow along y_B were not the loads along z_B
+  // turned by 90 deg: the feedforward pushed the wrong way in that plane).
+  const VehicleConfig& v = booster();
+  const BodyCoefficients ix = body_coefficients(*v.aero_table);
+  ASSERT_GE(ix.cn, 0);
+  const Vec3 cg(16.0, 0.0, 0.0);
+  const double rho = 1.0, mach = 0.75;
+  const Vec3 v0(-250.0, 0.0, 20.0);
+  const double qbar = 0.5 * rho * v0.squaredNorm();
+  const Vec3 f0 = body_aero_force_B_n(*v.aero_table, ix, mach, v0, qbar);
+  const Vec3 m0 = body_aero_moment_B_nm(*v.aero_table, ix, mach, v0, qbar, cg);
+  ASSERT_GT(std::fabs(f0.z()), 1e3);   // a normal force of kN
+  ASSERT_GT(std::fabs(m0.y()), 1e4);   // and a pitching moment of tens of kN m
+  for (int k = 1; k < 12; ++k) {
+    const double angle = k * std::numbers::pi / 6.0;
+    const Vec3 vk = about_x(v0, angle);
+    const Vec3 fk = body_aero_force_B_n(*v.aero_table, ix, mach, vk, qbar);
+    const Vec3 mk = body_aero_moment_B_nm(*v.aero_table, ix, mach, vk, qbar, cg);
+    EXPECT_LT((fk - about_x(f0, angle)).norm(), 1e-9 * f0.norm()) << "crossflow turned by " << 30 * k << " deg";
+    EXPECT_LT((mk - about_x(m0, angle)).norm(), 1e-9 * m0.norm()) << "crossflow turned by " << 30 * k << " deg";
+  }
+}
+
+TEST(BodyAero, TheSideForceIsResolvedAsInTheDynamics) {
+  // A pure crossflow along +y_B: C_S = -C_N (sin(phi) = 1), the force -q S C_N along y_B.
+  const VehicleConfig& v = booster();
+  const BodyCoefficients ix = body_coefficients(*v.aero_table);
+  const Vec3 v_air(-250.0, 20.0, 0.0);
+  const double qbar = 0.5 * v_air.squaredNorm(), mach = 0.75;
+  std::array<double, aerodb::AeroTable::kMaxCoefficients> c{};
+  const double alpha_t = std::atan2(20.0, -250.0);
+  v.aero_table->lookup_one(mach, alpha_t, 0.0, std::span<double>(c.data(), v.aero_table->n_coefficients()),
+                           aerodb::OutOfRange::kClamp);
+  const double qs = qbar * v.aero_table->metadata().ref_area_m2;
+  const Vec3 f = body_aero_force_B_n(*v.aero_table, ix, mach, v_air, qbar);
+  EXPECT_NEAR(f.y(), -qs * c[static_cast<std::size_t>(ix.cn)], 1e-9 * qs);
+  EXPECT_NEAR(f.z(), 0.0, 1e-9 * qs);
+  EXPECT_NEAR(f.x(), -qs * c[static_cast<std::size_t>(ix.ca)], 1e-9 * qs);
+}
+
+}  // namespace
+}  // namespace touchdown::core
