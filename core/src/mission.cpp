@@ -168,6 +168,12 @@ struct MissionBatch::Impl {
   /// per lane: the grid-fin descent's aim, the target less descent.upwind_aim_s of the forecast
   /// surface wind (horizontal in G; the target itself without a forecast)
   std::vector<Vec3> p_descent_aim_E;
+  // In-flight wind-forecast correction (estimate_wind): per hypothesis (forecast, +1 m/s north,
+  // +1 m/s east) the body-axis air velocity, and the fins' loads there; the lanes estimated.
+  std::array<std::array<std::vector<double>, 3>, 3> west_vair;
+  std::vector<double> west_rho, west_mach;
+  std::vector<std::uint8_t> west_use;
+  std::vector<BodyLoads> west_loads;
   Vec3 p_launch_E;
   Mat3 R_EL;        ///< NED at the launch site
   /// Unit normal of the ascent plane (the great circle through the launch site along the launch
@@ -293,6 +299,7 @@ struct MissionBatch::Impl {
   /// RCS phase plane toward body direction d_B (roll axis only: rate damping), for a GNC step h_gnc.
   void rcs_phase_plane(int i, const Vec3& d_B, bool roll_only, const Vec3& w_B, double h_gnc);
   void rcs_pitch_yaw_assist(int i, double excess_y_nm, double excess_z_nm);
+  void estimate_wind(double h_est);
   void check_end(int i, double t);
   void finish(int i, double t, Outcome outcome, const std::string& reason);
   void event(int i, MissionEvent e, double t, const std::string& note = "");
@@ -423,6 +430,12 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   cone_prev_deg.assign(unp, -1);
   forecast_wind.assign(unp, nullptr);
   forecast_profiles.assign(unp, WindProfile::calm());
+  for (auto& hyp : west_vair)
+    for (auto& a : hyp) a.assign(unp, 0.0);
+  west_rho.assign(unp, 0.0);
+  west_mach.assign(unp, 0.0);
+  west_use.assign(unp, 0);
+  for (int k = 0; k < 3; ++k) west_loads.emplace_back(np);
   boostback_cut_t.assign(unp, std::numeric_limits<double>::infinity());
   next_failure.assign(unp, 0);
   failures.resize(unp);
@@ -1158,6 +1171,9 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
   constexpr double kFinAuthorityPeriod_s = 0.2;
   const bool authority_due =
       std::llround(t / h_gnc) % std::max(1L, std::lround(kFinAuthorityPeriod_s / h_gnc)) == 0;
+  if (any_fins && authority_due && m.descent.wind_estimate_tau_s > 0.0) {
+    estimate_wind(static_cast<double>(std::max(1L, std::lround(kFinAuthorityPeriod_s / h_gnc))) * h_gnc);
+  }
   if (any_fins && authority_due) {
     fins->control_authority(cg, v_air, dyn->density_kgpm3(), dyn->mach(), fin_auth_yz.data(), fin_auth_x.data(), w_B,
                             fins_active.data());
@@ -1222,6 +1238,80 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
     for (int i = 0; i < np; ++i)
       if (!fins_active[static_cast<std::size_t>(i)])
         for (int f = 0; f < n_fins; ++f) fins->deflection_command_rad(f)[i] = 0.0;
+  }
+}
+
+void MissionBatch::Impl::estimate_wind(double h_est) {
+  // Per lane in the aerodynamic descent (engines off, fins out): the lateral specific force the
+  // filter measures against the modelled body and fin forces at the forecast-relative airflow, and
+  // at that airflow with the wind 1 m/s stronger toward north and toward east (finite
+  // differences); the fins' model is GridFins::add_loads at their present deflections. The 2x2
+  // solve gives the horizontal wind change that explains the difference; the forecast moves by
+  // h_est / tau of it (at most 2 m/s per update), at every altitude (the campaign's forecast error
+  // is the same at every altitude), and the aim upwind follows.
+  const VehicleConfig& veh = m.vehicle();
+  const double tau = m.descent.wind_estimate_tau_s;
+  for (int k = 0; k < 3; ++k) {
+    for (int a = 0; a < 3; ++a) std::fill(west_vair[k][a].begin(), west_vair[k][a].end(), 0.0);
+  }
+  std::vector<std::uint8_t>& use = west_use;
+  std::fill(use.begin(), use.end(), 0);
+  bool any = false;
+  for (int i = 0; i < n; ++i) {
+    const std::size_t ui = static_cast<std::size_t>(i);
+    if (phase[ui] != MissionPhase::aero_descent || !forecast_wind[ui] || !fins || fins_active[ui] == 0) continue;
+    const NavEstimate& est = nav->estimate(i);
+    const Vec3 p = est.p_EBcm_E_m, v = est.v_EBcm_E_mps;
+    const Mat3 R_BE = est.q_EB.normalized().toRotationMatrix().transpose();
+    double sl, cl, so, co, alt;
+    fast_geodetic(ellipsoid, p.x(), p.y(), p.z(), sl, cl, so, co, alt);
+    double temp_k, pres_pa, rho, a_sound;
+    us76_table().view().eval(std::clamp(alt, kUs76MinAltitude_m, kUs76MaxAltitude_m), temp_k, pres_pa, rho, a_sound);
+    const Vec3 v_air = v - ned_to_E(sl, cl, so, co, forecast_wind[ui]->at(alt));
+    if (0.5 * rho * v_air.squaredNorm() < m.descent.wind_estimate_qbar_min_pa) continue;
+    const Vec3 dirs[3] = {Vec3::Zero(), ned_to_E(sl, cl, so, co, Vec3::UnitX()), ned_to_E(sl, cl, so, co, Vec3::UnitY())};
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 v_air_B = R_BE * (v_air - dirs[k]);
+      for (int a = 0; a < 3; ++a) west_vair[k][a][ui] = v_air_B[a];
+    }
+    west_rho[ui] = rho;
+    west_mach[ui] = v_air.norm() / a_sound;
+    use[ui] = 1;
+    any = true;
+  }
+  if (!any) return;
+  const CgArrays cg{dyn->cg_B_m(0), dyn->cg_B_m(1), dyn->cg_B_m(2)};
+  for (int k = 0; k < 3; ++k) {
+    west_loads[k].zero();
+    fins->add_loads({west_vair[k][0].data(), west_vair[k][1].data(), west_vair[k][2].data()}, west_rho.data(),
+                    west_mach.data(), cg, west_loads[k].view());
+  }
+  for (int i = 0; i < n; ++i) {
+    const std::size_t ui = static_cast<std::size_t>(i);
+    if (!use[ui]) continue;
+    const NavEstimate& est = nav->estimate(i);
+    const double mass_kg = x.at(kMass, i);
+    Eigen::Vector2d f[3];
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 v_air_B(west_vair[k][0][ui], west_vair[k][1][ui], west_vair[k][2][ui]);
+      const double qbar_air = 0.5 * west_rho[ui] * v_air_B.squaredNorm();
+      const Vec3 body = body_aero_force_B_n(*veh.aero_table, body_ix, west_mach[ui], v_air_B, qbar_air);
+      const BodyLoadsView lv = west_loads[k].view();
+      f[k] = Eigen::Vector2d(body.y() + lv.force_B_n[1][ui], body.z() + lv.force_B_n[2][ui]) / mass_kg;
+    }
+    Eigen::Matrix2d J;
+    J.col(0) = f[1] - f[0];
+    J.col(1) = f[2] - f[0];
+    if (!(std::fabs(J.determinant()) > 1e-6)) continue;
+    const Eigen::Vector2d residual(est.f_B_mps2.y() - f[0].x(), est.f_B_mps2.z() - f[0].y());
+    Eigen::Vector2d dw = J.inverse() * residual;  // [m/s] north, east
+    if (!dw.allFinite()) continue;
+    dw *= std::min(h_est / tau, 1.0);
+    const double step = dw.norm();
+    if (step > 2.0) dw *= 2.0 / step;
+    for (Vec3& w : forecast_profiles[ui].v_wind_N_mps) w += Vec3(dw.x(), dw.y(), 0.0);
+    rec[ui].wind_forecast_correction_N_mps += Vec3(dw.x(), dw.y(), 0.0);
+    p_descent_aim_E[ui] -= m.descent.upwind_aim_s * (R_EG * Vec3(dw.x(), dw.y(), 0.0));
   }
 }
 

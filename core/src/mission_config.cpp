@@ -183,9 +183,13 @@ void parse_descent(TomlReader& reader, const toml::table& t, DescentConfig& d) {
                {"predictor_step_s", &d.predictor_step_s, 1.0, [](double v) { return v > 0 && v <= 5; }, "in (0, 5] s", "seconds"},
                {"zem_gain", &d.zem_gain, 1.0, [](double v) { return v >= 0 && v <= 10; }, "in [0, 10]", "gain"},
                {"min_tgo_s", &d.min_tgo_s, 1.0, positive, "> 0 s", "seconds"},
-               {"upwind_aim_s", &d.upwind_aim_s, 1.0, [](double v) { return v >= -10 && v <= 10; }, "in [-10, 10] s", "seconds"}},
+               {"upwind_aim_s", &d.upwind_aim_s, 1.0, [](double v) { return v >= -10 && v <= 10; }, "in [-10, 10] s", "seconds"},
+               {"wind_estimate_tau_s", &d.wind_estimate_tau_s, 1.0, non_negative, ">= 0 s", "seconds"},
+               {"wind_estimate_qbar_min_pa", &d.wind_estimate_qbar_min_pa, 1.0, positive, "> 0 Pa", "Pa"}},
               {"wind_forecast"});
   if (const auto on = reader.boolean(t, "descent", "wind_forecast", Need::optional, "true or false")) d.wind_forecast = *on;
+  if (d.wind_estimate_tau_s > 0.0 && !d.wind_forecast)
+    reader.add(t.get("wind_estimate_tau_s"), "descent.wind_estimate_tau_s", "needs descent.wind_forecast = true (the estimate corrects the forecast)");
   if (d.upwind_aim_s != 0.0 && !d.wind_forecast)
     reader.add(t.get("upwind_aim_s"), "descent.upwind_aim_s", "needs descent.wind_forecast = true (the aim offset is the forecast surface wind)");
 }

@@ -112,6 +112,15 @@ TEST(MissionConfig, UpwindAimIsRangeCheckedAndNeedsTheWindForecast) {
   EXPECT_NE(too_far.find("descent.upwind_aim_s"), std::string::npos) << too_far;
   EXPECT_NE(too_far.find("in [-10, 10] s"), std::string::npos) << too_far;
   EXPECT_EQ(error_of("wind_forecast = true\nupwind_aim_s = 0.5\n"), "");
+  // The same for the in-flight wind estimate, which corrects the forecast.
+  const std::string no_forecast_estimate = error_of("wind_estimate_tau_s = 2.0\n");
+  EXPECT_NE(no_forecast_estimate.find("descent.wind_estimate_tau_s"), std::string::npos) << no_forecast_estimate;
+  EXPECT_NE(no_forecast_estimate.find("needs descent.wind_forecast = true"), std::string::npos) << no_forecast_estimate;
+  const std::string negative = error_of("wind_forecast = true\nwind_estimate_tau_s = -1.0\n");
+  EXPECT_NE(negative.find(">= 0 s"), std::string::npos) << negative;
+  const std::string no_q = error_of("wind_forecast = true\nwind_estimate_qbar_min_pa = 0.0\n");
+  EXPECT_NE(no_q.find("descent.wind_estimate_qbar_min_pa"), std::string::npos) << no_q;
+  EXPECT_EQ(error_of("wind_forecast = true\nwind_estimate_tau_s = 2.0\n"), "");
 }
 
 TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
@@ -424,21 +433,59 @@ TEST(Mission, DescentPredictorForeseesWhereAnUnsteeredBoosterComesDown) {
 
 TEST(Mission, TheWindForecastErrorReachesTheGuidance) {
   // Two lanes fly the same 15 m/s wind from the west; one lane's forecast is off by 4 m/s
-  // northward. The error moves where guidance thinks the booster drifts, so the touchdowns differ;
-  // the range cutoff, which predicts along the track, cuts within a GNC step of the other.
-  const MissionConfig m = load_mission(source("data/missions/asds.toml"));
+  // northward. Without the in-flight wind estimate the error moves where guidance thinks the
+  // booster drifts, so the touchdowns differ; the range cutoff, which predicts along the track,
+  // cuts within a GNC step of the other. With it (the drone-ship mission's setting) the
+  // aerodynamic descent takes the error out and the touchdowns come closer.
+  const MissionConfig with_estimate = load_mission(source("data/missions/asds.toml"));
+  MissionConfig m = with_estimate;
+  m.descent.wind_estimate_tau_s = 0.0;
   LaneInputs exact;
   exact.has_wind = true;
   exact.wind = WindProfile::steady(Eigen::Vector3d(0.0, 15.0, 0.0));
   LaneInputs off = exact;
   off.wind_forecast_error_N_mps = Eigen::Vector3d(4.0, 0.0, 0.0);
-  MissionBatch batch(m, {exact, off});
+  auto apart_m = [&](const MissionConfig& mission) {
+    MissionBatch batch(mission, {exact, off});
+    batch.run();
+    const MissionRecord& a = batch.record(0);
+    const MissionRecord& b = batch.record(1);
+    EXPECT_NEAR(event_time(a, MissionEvent::meco), event_time(b, MissionEvent::meco), 0.021);
+    EXPECT_TRUE(a.touched_down && b.touched_down) << a.reason << " / " << b.reason;
+    return std::hypot(a.touchdown_north_m - b.touchdown_north_m, a.touchdown_east_m - b.touchdown_east_m);
+  };
+  const double without = apart_m(m);
+  EXPECT_GT(without, 0.05);
+  EXPECT_LT(apart_m(with_estimate), 0.5 * without);
+}
+
+TEST(Mission, TheWindEstimateTakesTheForecastErrorOutInTheAerodynamicDescent) {
+  // Four lanes in a 10 m/s wind from the west; the forecasts are exact, 4 m/s off northward, 3 m/s
+  // off westward, 2 + 2 m/s off. From the lateral specific force against the body's and fins'
+  // models, the aerodynamic descent moves each forecast by about minus its error; without the
+  // estimate (tau 0) nothing moves. All land.
+  MissionConfig m = load_mission(source("data/missions/asds.toml"));
+  ASSERT_GT(m.descent.wind_estimate_tau_s, 0.0);
+  LaneInputs exact;
+  exact.has_wind = true;
+  exact.wind = WindProfile::steady(Eigen::Vector3d(0.0, 10.0, 0.0));
+  std::vector<LaneInputs> lanes(4, exact);
+  const Eigen::Vector3d errors[4] = {{0, 0, 0}, {4, 0, 0}, {0, -3, 0}, {2, 2, 0}};
+  for (int k = 0; k < 4; ++k) lanes[static_cast<std::size_t>(k)].wind_forecast_error_N_mps = errors[k];
+  MissionBatch batch(m, lanes);
   batch.run();
-  const MissionRecord& a = batch.record(0);
-  const MissionRecord& b = batch.record(1);
-  EXPECT_NEAR(event_time(a, MissionEvent::meco), event_time(b, MissionEvent::meco), 0.021);
-  ASSERT_TRUE(a.touched_down && b.touched_down) << a.reason << " / " << b.reason;
-  EXPECT_GT(std::hypot(a.touchdown_north_m - b.touchdown_north_m, a.touchdown_east_m - b.touchdown_east_m), 0.05);
+  for (int k = 0; k < 4; ++k) {
+    const MissionRecord& r = batch.record(k);
+    EXPECT_EQ(r.outcome, Outcome::landed) << "lane " << k << ": " << r.reason;
+    EXPECT_LT((r.wind_forecast_correction_N_mps + errors[k]).norm(), 0.75)
+        << "lane " << k << ": correction " << r.wind_forecast_correction_N_mps.transpose() << " against error "
+        << errors[k].transpose();
+    EXPECT_EQ(r.wind_forecast_correction_N_mps.z(), 0.0);
+  }
+  m.descent.wind_estimate_tau_s = 0.0;
+  MissionBatch off(m, {lanes[1]});
+  off.run();
+  EXPECT_EQ(off.record(0).wind_forecast_correction_N_mps, Eigen::Vector3d::Zero());
 }
 
 /// Distance [m] of the last trajectory point from the ascent plane (the great circle through the

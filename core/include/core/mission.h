@@ -108,6 +108,9 @@ struct MissionRecord {
   double max_qbar_ascent_pa = 0, t_max_qbar_ascent_s = 0;  ///< ascent "max-Q" (before MECO)
   double max_axial_g = 0, t_max_axial_g_s = 0;
   double nav_error_at_touchdown_m = std::numeric_limits<double>::quiet_NaN();  ///< |p_est - p_true| at the end
+  /// [m/s] NED: what the in-flight wind estimate (descent.wind_estimate_tau_s) added to the lane's
+  /// wind forecast; zero without it. Against a forecast error e it tends to -e.
+  Eigen::Vector3d wind_forecast_correction_N_mps = Eigen::Vector3d::Zero();
   std::array<double, kNumMissionEvents> event_t_s;  ///< NaN where the event did not happen
   std::vector<std::string> event_notes;             ///< human-readable log (phase triggers with values)
   MissionRecord() { event_t_s.fill(std::numeric_limits<double>::quiet_NaN()); }

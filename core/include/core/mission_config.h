@@ -146,6 +146,15 @@ struct DescentConfig {
   /// [s] The descent aims the predicted landing point this many seconds of the forecast surface
   /// wind upwind of the target (0: at the target; needs wind_forecast).
   double upwind_aim_s = 0.0;
+  /// [s] Time constant of the in-flight correction of the wind forecast (0: off; needs
+  /// wind_forecast). In the aerodynamic descent, every 0.2 s while the forecast-relative dynamic
+  /// pressure is at least wind_estimate_qbar_min_pa, the lateral specific force the IMU measures is
+  /// compared with the body's and the grid fins' models at the forecast-relative airflow; the
+  /// horizontal wind change that explains the difference (Gauss-Newton, a 2x2 Jacobian by finite
+  /// differences) moves the forecast, at every altitude, by 0.2 s / tau of itself. The predictor,
+  /// the aim upwind and the attitude loop's airflow then use the corrected forecast.
+  double wind_estimate_tau_s = 0.0;
+  double wind_estimate_qbar_min_pa = 3000.0;  ///< [Pa] lowest dynamic pressure of the estimate
 };
 
 /// Landing burn on one engine with the closed-loop powered-descent law.
