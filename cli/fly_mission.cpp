@@ -49,6 +49,8 @@ nlohmann::json mission_record_json(const core::MissionConfig& mission, const cor
   j["max_axial_g"] = number(r.max_axial_g);
   j["t_max_axial_g_s"] = number(r.t_max_axial_g_s);
   j["nav_error_at_touchdown_m"] = number(r.nav_error_at_touchdown_m);
+  j["wind_forecast_correction_north_mps"] = number(r.wind_forecast_correction_N_mps.x());
+  j["wind_forecast_correction_east_mps"] = number(r.wind_forecast_correction_N_mps.y());
   // Events in time order (stable for equal times: enumeration order).
   std::vector<std::pair<double, int>> order;
   for (int e = 0; e < core::kNumMissionEvents; ++e)

@@ -154,6 +154,9 @@ std::vector<ResultColumn> output_columns() {
       float64_column("max_axial_g", "1", "largest axial specific force in units of g0 = 9.80665 m/s^2"),
       float64_column("t_max_axial_g_s", "s", "time of the largest axial specific force"),
       float64_column("nav_error_at_touchdown_m", "m", "navigation position error |p_est - p_true| at the end"),
+      float64_column("wind_forecast_correction_north_mps", "m/s",
+                     "north wind the in-flight estimate added to the run's forecast (0 without it; tends to minus the forecast error)"),
+      float64_column("wind_forecast_correction_east_mps", "m/s", "east wind the in-flight estimate added to the run's forecast"),
   };
   for (int e = 0; e < core::kNumMissionEvents; ++e) {
     const std::string name = core::to_string(static_cast<core::MissionEvent>(e));
@@ -490,6 +493,8 @@ void fill_result_row(const Campaign& c, std::uint64_t /*i_run*/, std::span<const
   f64(r.max_axial_g);
   f64(r.t_max_axial_g_s);
   f64(r.nav_error_at_touchdown_m);
+  f64(r.wind_forecast_correction_N_mps.x());
+  f64(r.wind_forecast_correction_N_mps.y());
   for (int e = 0; e < core::kNumMissionEvents; ++e) f64(r.event_t_s[static_cast<std::size_t>(e)]);
   TOUCHDOWN_CHECK(col == chunk.columns().size(), col, chunk.columns().size());
 }

@@ -41,8 +41,11 @@ TEST_F(CampaignRunner, WritesEveryRunWithDrawsOutcomesAndSampleTrajectories) {
   for (const char* name : {"engine_thrust_scale[8]", "engine_out_occurred", "gnss_outage_start_s[1]", "outcome",
                            "reason", "touchdown_north_m", "miss_distance_m", "touchdown_tilt_deg",
                            "propellant_left_kg", "max_qbar_pa", "max_axial_g", "nav_error_at_touchdown_m",
-                           "t_liftoff_s", "t_engine_failure_s"})
+                           "t_liftoff_s", "t_engine_failure_s", "wind_forecast_correction_north_mps",
+                           "wind_forecast_correction_east_mps"})
     EXPECT_TRUE(r.has_column(name)) << name;
+  // 8 s flights never reach the aerodynamic descent, where the wind estimate corrects the forecast.
+  for (double c : r.float64("wind_forecast_correction_north_mps", tc::RowOrder::by_run)) EXPECT_EQ(c, 0.0);
   EXPECT_EQ(r.column("touchdown_north_m").frame, "T");
   // The draws in the file are the sampler's.
   const auto runs = r.run_index(tc::RowOrder::by_run);

@@ -48,7 +48,7 @@ inline constexpr const char* kResultsFiletype = "touchdown_results";
 /// Root attribute `format_version` = [major, minor]. Readers refuse another major version and
 /// accept any minor version of their major (minor versions only add objects or attributes).
 inline constexpr std::int64_t kResultsFormatMajor = 1;
-inline constexpr std::int64_t kResultsFormatMinor = 0;
+inline constexpr std::int64_t kResultsFormatMinor = 1;
 
 /// Storage type of a per-run column.
 enum class ColumnType {
