@@ -676,8 +676,16 @@ TEST(Mission, ALaneFliesTheSameAloneAndInABatchWithOtherRuns) {
   other.engine_flow_scale.fill(1.01);
   other.density_scale = 1.05;
   other.propellant_load_scale = 0.995;
+  other.has_wind = true;
+  other.wind = WindProfile::steady(Eigen::Vector3d(-6.0, 2.0, 0.0));
+  other.wind_forecast_error_N_mps = Eigen::Vector3d(-3.0, 1.0, 0.0);
   LaneInputs mine;
   mine.run_index = 3;
+  // A wind and a forecast error of its own, so the in-flight wind estimate (batched over lanes
+  // for the fins' model) has something to correct.
+  mine.has_wind = true;
+  mine.wind = WindProfile::steady(Eigen::Vector3d(3.0, 8.0, 0.0));
+  mine.wind_forecast_error_N_mps = Eigen::Vector3d(2.0, -1.0, 0.0);
   MissionOptions options;
   options.record_trajectory = {true};
   MissionBatch alone(m, {mine}, options);
@@ -693,6 +701,8 @@ TEST(Mission, ALaneFliesTheSameAloneAndInABatchWithOtherRuns) {
       ASSERT_EQ(std::memcmp(&a.column(c)[k], &b.column(c)[k], sizeof(double)), 0)
           << a.columns()[c].name << " row " << k;
   EXPECT_EQ(alone.record(0).outcome, batch.record(1).outcome);
+  EXPECT_EQ(alone.record(0).wind_forecast_correction_N_mps, batch.record(1).wind_forecast_correction_N_mps);
+  EXPECT_GT(alone.record(0).wind_forecast_correction_N_mps.norm(), 1.0);
   EXPECT_NE(batch.record(0).max_qbar_pa, batch.record(1).max_qbar_pa);  // the other runs differ
 }
 
