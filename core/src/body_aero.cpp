@@ -31,45 +31,52 @@ double aero_stiffness_nmprad(const aerodb::AeroTable& table, const BodyCoefficie
   return qbar_pa * md.ref_area_m2 * md.ref_length_m * (cm_hi - cm_lo) / (hi - lo);
 }
 
+namespace {
+
+/// The table's coefficients at the total angle of attack of `v_air_B` and the crossflow's
+/// direction: what both the force and the moment resolve into body axes (one lookup).
+struct PlaneTerms {
+  double qs = 0, ca = 0, cn = 0, cm = 0, sin_phi = 0, cos_phi = 1;
+};
+PlaneTerms plane_terms(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach, const Vec3& v_air_B,
+                       double qbar_pa) {
+  PlaneTerms p;
+  const double cross = std::hypot(v_air_B.y(), v_air_B.z());
+  const double alpha_t = std::atan2(cross, v_air_B.x());
+  p.sin_phi = cross > 1e-9 ? v_air_B.y() / cross : 0.0;
+  p.cos_phi = cross > 1e-9 ? v_air_B.z() / cross : 1.0;
+  std::array<double, aerodb::AeroTable::kMaxCoefficients> c{};
+  table.lookup_one(mach, alpha_t, 0.0, std::span<double>(c.data(), table.n_coefficients()), aerodb::OutOfRange::kClamp);
+  p.ca = c[static_cast<std::size_t>(ix.ca)];
+  p.cn = c[static_cast<std::size_t>(ix.cn)];
+  p.cm = ix.cm >= 0 ? c[static_cast<std::size_t>(ix.cm)] : 0.0;
+  p.qs = qbar_pa * table.metadata().ref_area_m2;
+  return p;
+}
+
+/// The side force against the crossflow, as RigidBodyDynamics resolves it (C_S = -C_N sin(phi)).
+/// Until session 13 the GNC had +q S C_N sin(phi) here: the feedforward's normal-force transfer
+/// had the wrong sign for a crossflow along y_B.
+Vec3 plane_force(const PlaneTerms& p) {
+  return Vec3(-p.qs * p.ca, -p.qs * p.cn * p.sin_phi, -p.qs * p.cn * p.cos_phi);
+}
+
+}  // namespace
+
 Vec3 body_aero_moment_B_nm(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach, const Vec3& v_air_B,
                            double qbar_pa, const Vec3& cg_B_m) {
   const aerodb::AeroMetadata& md = table.metadata();
-  const int i_ca = ix.ca, i_cn = ix.cn;
-  const int i_cm = ix.cm;
-  const double speed = v_air_B.norm();
-  if (i_ca < 0 || i_cn < 0 || i_cm < 0 || !md.mrp_B_m || speed < 1.0 || qbar_pa <= 0.0) return Vec3::Zero();
-  const double cross = std::hypot(v_air_B.y(), v_air_B.z());
-  const double alpha_t = std::atan2(cross, v_air_B.x());
-  const double sin_phi = cross > 1e-9 ? v_air_B.y() / cross : 0.0;
-  const double cos_phi = cross > 1e-9 ? v_air_B.z() / cross : 1.0;
-  std::array<double, aerodb::AeroTable::kMaxCoefficients> c{};
-  table.lookup_one(mach, alpha_t, 0.0, std::span<double>(c.data(), table.n_coefficients()), aerodb::OutOfRange::kClamp);
-  const double ca = c[static_cast<std::size_t>(i_ca)], cn = c[static_cast<std::size_t>(i_cn)];
-  const double cm = c[static_cast<std::size_t>(i_cm)];
-  const double qs = qbar_pa * md.ref_area_m2;
-  // The side force against the crossflow, as RigidBodyDynamics resolves it (C_S = -C_N sin(phi)).
-  // Until session 13 this had +q S C_N sin(phi): the feedforward's normal-force transfer had the
-  // wrong sign for a crossflow along y_B.
-  const Vec3 f(-qs * ca, -qs * cn * sin_phi, -qs * cn * cos_phi);
-  const Vec3 m_mrp(0.0, qs * md.ref_length_m * cm * cos_phi, -qs * md.ref_span_m * cm * sin_phi);
+  if (ix.ca < 0 || ix.cn < 0 || ix.cm < 0 || !md.mrp_B_m || v_air_B.norm() < 1.0 || qbar_pa <= 0.0) return Vec3::Zero();
+  const PlaneTerms p = plane_terms(table, ix, mach, v_air_B, qbar_pa);
+  const Vec3 m_mrp(0.0, p.qs * md.ref_length_m * p.cm * p.cos_phi, -p.qs * md.ref_span_m * p.cm * p.sin_phi);
   const Vec3 arm = Vec3((*md.mrp_B_m)[0], (*md.mrp_B_m)[1], (*md.mrp_B_m)[2]) - cg_B_m;
-  return m_mrp + arm.cross(f);
+  return m_mrp + arm.cross(plane_force(p));
 }
 
 Vec3 body_aero_force_B_n(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach, const Vec3& v_air_B,
                          double qbar_pa) {
-  const aerodb::AeroMetadata& md = table.metadata();
-  const double speed = v_air_B.norm();
-  if (ix.ca < 0 || ix.cn < 0 || speed < 1.0 || qbar_pa <= 0.0) return Vec3::Zero();
-  const double cross = std::hypot(v_air_B.y(), v_air_B.z());
-  const double alpha_t = std::atan2(cross, v_air_B.x());
-  const double sin_phi = cross > 1e-9 ? v_air_B.y() / cross : 0.0;
-  const double cos_phi = cross > 1e-9 ? v_air_B.z() / cross : 1.0;
-  std::array<double, aerodb::AeroTable::kMaxCoefficients> c{};
-  table.lookup_one(mach, alpha_t, 0.0, std::span<double>(c.data(), table.n_coefficients()), aerodb::OutOfRange::kClamp);
-  const double qs = qbar_pa * md.ref_area_m2;
-  return Vec3(-qs * c[static_cast<std::size_t>(ix.ca)], -qs * c[static_cast<std::size_t>(ix.cn)] * sin_phi,
-              -qs * c[static_cast<std::size_t>(ix.cn)] * cos_phi);
+  if (ix.ca < 0 || ix.cn < 0 || v_air_B.norm() < 1.0 || qbar_pa <= 0.0) return Vec3::Zero();
+  return plane_force(plane_terms(table, ix, mach, v_air_B, qbar_pa));
 }
 
 }  // namespace touchdown::core
