@@ -189,17 +189,22 @@ void AeroTable::throw_out_of_range(std::size_t i_query, std::size_t axis, double
   throw WorkError(msg.str());
 }
 
-template <int kActive>
+template <int kActive, bool kSlope>
 std::size_t AeroTable::lookup_kernel(std::size_t n, const double* const* inputs, std::span<double* const> out,
-                                     OutOfRange policy) const {
+                                     OutOfRange policy, int slope_active, std::span<double* const> slope_out) const {
   constexpr int kCorners = 1 << kActive;
   const std::size_t nc = names_.size();
   const double* data = data_.data();
   std::size_t n_clamped = 0;
   // Per block: cell index and fraction of every active axis, then one pass that gathers the
-  // 2^kActive corners once for all coefficients (they are interleaved per node).
+  // 2^kActive corners once for all coefficients (they are interleaved per node). With kSlope, the
+  // same corners also give the interpolant's derivative along active axis `slope_active`: the
+  // weights' derivatives (the other axes' weights, signed, over the cell's width), zero where
+  // the query is clamped on that axis (the clamped interpolant is flat there). The values are
+  // the same operations in the same order either way.
   alignas(64) std::size_t base[kBlock];
   alignas(64) double frac[kActive > 0 ? kActive : 1][kBlock];
+  alignas(64) double slope_scale[kSlope ? kBlock : 1];
   alignas(64) unsigned char flag_out[kBlock];
   alignas(64) unsigned char flag_nan[kBlock];
   for (std::size_t q0 = 0; q0 < n; q0 += kBlock) {
@@ -221,6 +226,12 @@ std::size_t AeroTable::lookup_kernel(std::size_t n, const double* const* inputs,
         base[k] += static_cast<std::size_t>(i) * ax.stride;
         flag_out[k] |= static_cast<unsigned char>((x < ax.first) | (x > ax.last));
         flag_nan[k] |= static_cast<unsigned char>(x != x);
+        if constexpr (kSlope) {
+          if (a == slope_active) {
+            const double inv_w = ax.uniform ? ax.inv_step : ax.inv_width[static_cast<std::size_t>(i)];
+            slope_scale[k] = (x < ax.first) | (x > ax.last) ? 0.0 : inv_w;
+          }
+        }
       }
     }
     unsigned any = 0;
@@ -254,6 +265,8 @@ std::size_t AeroTable::lookup_kernel(std::size_t n, const double* const* inputs,
       }
       if (flag_nan[k]) {
         for (std::size_t c = 0; c < nc; ++c) out[c][q0 + k] = std::numeric_limits<double>::quiet_NaN();
+        if constexpr (kSlope)
+          for (std::size_t c = 0; c < nc; ++c) slope_out[c][q0 + k] = std::numeric_limits<double>::quiet_NaN();
       } else {
         // Per coefficient, the corners summed in order from 0 (the accumulator stays in a
         // register; the same operations in the same order as lookup_one_kernel below).
@@ -261,6 +274,23 @@ std::size_t AeroTable::lookup_kernel(std::size_t n, const double* const* inputs,
           double acc = 0.0;
           for (int corner = 0; corner < kCorners; ++corner) acc += w[corner] * data[off[corner] + c];
           out[c][q0 + k] = acc;
+        }
+        if constexpr (kSlope) {
+          double dw[kCorners];
+          for (int corner = 0; corner < kCorners; ++corner) {
+            double weight = slope_scale[k];
+            for (int a = 0; a < kActive; ++a) {
+              const double t = frac[a][k];
+              const bool upper = (corner >> a) & 1;
+              weight *= a == slope_active ? (upper ? 1.0 : -1.0) : (upper ? t : 1.0 - t);
+            }
+            dw[corner] = weight;
+          }
+          for (std::size_t c = 0; c < nc; ++c) {
+            double acc = 0.0;
+            for (int corner = 0; corner < kCorners; ++corner) acc += dw[corner] * data[off[corner] + c];
+            slope_out[c][q0 + k] = acc;
+          }
         }
       }
     }
@@ -326,11 +356,36 @@ std::size_t AeroTable::lookup(std::size_t n, const double* mach, const double* a
   TOUCHDOWN_CHECK(!has_fourth_axis() || fourth != nullptr, "table has axis", axes_.back().name, "but fourth is null");
   const double* inputs[4] = {mach, alpha_rad, beta_rad, fourth};
   switch (active_.size()) {
-    case 0: return lookup_kernel<0>(n, inputs, out, policy);
-    case 1: return lookup_kernel<1>(n, inputs, out, policy);
-    case 2: return lookup_kernel<2>(n, inputs, out, policy);
-    case 3: return lookup_kernel<3>(n, inputs, out, policy);
-    default: return lookup_kernel<4>(n, inputs, out, policy);
+    case 0: return lookup_kernel<0, false>(n, inputs, out, policy, -1, {});
+    case 1: return lookup_kernel<1, false>(n, inputs, out, policy, -1, {});
+    case 2: return lookup_kernel<2, false>(n, inputs, out, policy, -1, {});
+    case 3: return lookup_kernel<3, false>(n, inputs, out, policy, -1, {});
+    default: return lookup_kernel<4, false>(n, inputs, out, policy, -1, {});
+  }
+}
+
+std::size_t AeroTable::lookup_with_slope(std::size_t n, const double* mach, const double* alpha_rad,
+                                         const double* beta_rad, const double* fourth, std::size_t slope_axis,
+                                         std::span<double* const> out, std::span<double* const> slope_out,
+                                         OutOfRange policy) const {
+  TOUCHDOWN_CHECK(!names_.empty(), "lookup on an empty AeroTable");
+  TOUCHDOWN_CHECK(out.size() == names_.size(), out.size(), names_.size());
+  TOUCHDOWN_CHECK(slope_out.size() == names_.size(), slope_out.size(), names_.size());
+  TOUCHDOWN_CHECK(slope_axis < axes_.size(), slope_axis, axes_.size());
+  TOUCHDOWN_CHECK(!has_fourth_axis() || fourth != nullptr, "table has axis", axes_.back().name, "but fourth is null");
+  int slope_active = -1;
+  for (std::size_t a = 0; a < active_.size(); ++a)
+    if (active_[a].source_axis == slope_axis) slope_active = static_cast<int>(a);
+  const double* inputs[4] = {mach, alpha_rad, beta_rad, fourth};
+  if (slope_active < 0) {  // a degenerate axis: the table is constant along it
+    for (std::size_t c = 0; c < names_.size(); ++c) std::fill(slope_out[c], slope_out[c] + n, 0.0);
+    return lookup(n, mach, alpha_rad, beta_rad, fourth, out, policy);
+  }
+  switch (active_.size()) {
+    case 1: return lookup_kernel<1, true>(n, inputs, out, policy, slope_active, slope_out);
+    case 2: return lookup_kernel<2, true>(n, inputs, out, policy, slope_active, slope_out);
+    case 3: return lookup_kernel<3, true>(n, inputs, out, policy, slope_active, slope_out);
+    default: return lookup_kernel<4, true>(n, inputs, out, policy, slope_active, slope_out);
   }
 }
 

@@ -24,9 +24,6 @@ using Need = TomlReader::Need;
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegToRad = kPi / 180.0;
-// Central-difference step of the table slope dC/dalpha: a quarter of the table's finest incidence
-// spacing (2 deg), so a difference at a breakpoint averages the two neighbouring cells' slopes.
-constexpr double kSlopeStep_rad = 0.5 * kDegToRad;
 // Regularisation of B B^T relative to its trace: keeps the solve finite for fin counts or flow
 // conditions without authority on an axis, far below any well-posed solution's precision.
 constexpr double kRelativeRegularisation = 1e-9;
@@ -329,12 +326,9 @@ Eigen::Vector3d GridFins::moment_from(const FinFlow& f, double delta, double ca,
   return f.r.cross(force);
 }
 
-Eigen::Vector3d GridFins::dmoment_from(const FinFlow& f, double delta, double ca, double cn, double ca_lo, double cn_lo,
-                                       double ca_hi, double cn_hi) {
+Eigen::Vector3d GridFins::dmoment_from(const FinFlow& f, double delta, double ca, double cn, double dca, double dcn) {
   double sn, cs;
   simd_math::sincos(delta, sn, cs);
-  const double dca = (ca_hi - ca_lo) / (2 * kSlopeStep_rad);
-  const double dcn = (cn_hi - cn_lo) / (2 * kSlopeStep_rad);
   const double df_x = f.k * (dca * cs - ca * sn + dcn * sn + cn * cs);
   const double df_t = f.k * (dcn * cs - cn * sn - dca * sn - ca * cs);
   return f.r.cross(Eigen::Vector3d(df_x, 0.0, 0.0) + df_t * f.e_t);
@@ -342,7 +336,7 @@ Eigen::Vector3d GridFins::dmoment_from(const FinFlow& f, double delta, double ca
 
 void GridFins::GncScratch::reserve_queries(std::size_t n) {
   if (q_alpha.size() >= n) return;
-  for (auto* v : {&q_mach, &q_alpha, &q_beta, &q_ca, &q_cn}) v->assign(n, 0.0);
+  for (auto* v : {&q_mach, &q_alpha, &q_beta, &q_ca, &q_cn, &q_dca, &q_dcn}) v->assign(n, 0.0);
 }
 
 void GridFins::lookup_queries(GncScratch& s, std::size_t n) const {
@@ -351,6 +345,18 @@ void GridFins::lookup_queries(GncScratch& s, std::size_t n) const {
   out[static_cast<std::size_t>(i_ca_)] = s.q_ca.data();
   out[static_cast<std::size_t>(i_cn_)] = s.q_cn.data();
   config_.table->lookup(n, s.q_mach.data(), s.q_alpha.data(), s.q_beta.data(), nullptr, out, aerodb::OutOfRange::kClamp);
+}
+
+void GridFins::lookup_queries_with_slope(GncScratch& s, std::size_t n) const {
+  if (n == 0) return;
+  std::array<double*, 2> out{}, slope{};
+  out[static_cast<std::size_t>(i_ca_)] = s.q_ca.data();
+  out[static_cast<std::size_t>(i_cn_)] = s.q_cn.data();
+  slope[static_cast<std::size_t>(i_ca_)] = s.q_dca.data();
+  slope[static_cast<std::size_t>(i_cn_)] = s.q_dcn.data();
+  constexpr std::size_t kAlphaAxis = 1;
+  config_.table->lookup_with_slope(n, s.q_mach.data(), s.q_alpha.data(), s.q_beta.data(), nullptr, kAlphaAxis, out,
+                                   slope, aerodb::OutOfRange::kClamp);
 }
 
 namespace {
@@ -395,7 +401,7 @@ void GridFins::allocate(const CgArrays& cg, const std::array<const double*, 3>& 
   s.alpha0.resize(nl * unf);
   s.work.resize(nl * unf);  // deflections
   s.flag.assign(nl, 1);     // still iterating
-  s.reserve_queries(nl * unf * 3);
+  s.reserve_queries(nl * unf);
   double* delta = s.work.data();
   for (std::size_t l = 0; l < nl; ++l) {
     const int i = s.lanes[l];
@@ -409,22 +415,20 @@ void GridFins::allocate(const CgArrays& cg, const std::array<const double*, 3>& 
   std::array<Eigen::Vector3d, kMaxGridFins> b;
   std::array<double, kMaxGridFins> u_py{}, u_roll{};
   for (int iter = 0; iter < kAllocationIterations; ++iter) {
-    // Queries: incidence at the current deflection and -+ the slope step, lanes still iterating.
+    // Queries: incidence at the current deflection (coefficients and their slopes), lanes still
+    // iterating.
     std::size_t nq = 0;
     for (std::size_t l = 0; l < nl; ++l) {
       if (!s.flag[l]) continue;
       for (std::size_t k = 0; k < unf; ++k) {
         const std::size_t j = l * unf + k;
-        const double alpha = wrap_pi(s.alpha0[j] + delta[j]);
-        s.q_alpha[nq] = alpha;
-        s.q_alpha[nq + 1] = wrap_pi(alpha - kSlopeStep_rad);
-        s.q_alpha[nq + 2] = wrap_pi(alpha + kSlopeStep_rad);
-        s.q_mach[nq] = s.q_mach[nq + 1] = s.q_mach[nq + 2] = s.flow[j].mach;
-        nq += 3;
+        s.q_alpha[nq] = wrap_pi(s.alpha0[j] + delta[j]);
+        s.q_mach[nq] = s.flow[j].mach;
+        ++nq;
       }
     }
     if (nq == 0) break;
-    lookup_queries(s, nq);
+    lookup_queries_with_slope(s, nq);
     std::size_t q = 0;
     for (std::size_t l = 0; l < nl; ++l) {
       if (!s.flag[l]) continue;
@@ -434,8 +438,8 @@ void GridFins::allocate(const CgArrays& cg, const std::array<const double*, 3>& 
       // Affine model about the current deflections: M ~ m0 + sum_k b_k delta_k.
       Eigen::Vector3d m0 = Eigen::Vector3d::Zero();
       Eigen::Matrix3d bbt = Eigen::Matrix3d::Zero();
-      for (std::size_t k = 0; k < unf; ++k, q += 3) {
-        b[k] = dmoment_from(flow[k], d[k], s.q_ca[q], s.q_cn[q], s.q_ca[q + 1], s.q_cn[q + 1], s.q_ca[q + 2], s.q_cn[q + 2]);
+      for (std::size_t k = 0; k < unf; ++k, ++q) {
+        b[k] = dmoment_from(flow[k], d[k], s.q_ca[q], s.q_cn[q], s.q_dca[q], s.q_dcn[q]);
         m0 += moment_from(flow[k], d[k], s.q_ca[q], s.q_cn[q]) - b[k] * d[k];
         bbt += b[k] * b[k].transpose();
       }
@@ -527,29 +531,25 @@ void GridFins::control_authority(const CgArrays& cg, const std::array<const doub
   s.alpha0.resize(nl * unf);
   s.work.resize(nl * kAxes * unf);  // saturated pattern per lane slot, axis and fin
   s.flag.assign(nl * kAxes, 0);     // per lane slot and axis: the pattern exists (largest > 0)
-  s.reserve_queries(nl * unf * std::max<std::size_t>(3, 2 * kAxes));
-  // Pass 1: flows; the incidence at zero deflection and -+ the slope step.
+  s.reserve_queries(nl * unf * 2 * kAxes);
+  // Pass 1: flows; the incidence at zero deflection (coefficients and their slopes).
   for (std::size_t l = 0; l < nl; ++l) {
     for (std::size_t k = 0; k < unf; ++k) {
       const std::size_t j = l * unf + k;
       s.flow[j] = fin_flow(static_cast<int>(k), s.lanes[l], cg, v_air_B_mps, density_kgpm3, mach, w_B_radps);
       s.alpha0[j] = simd_math::atan2(-s.flow[j].v_t, -s.flow[j].v_x);
-      const double alpha = wrap_pi(s.alpha0[j] + 0.0);
-      s.q_alpha[3 * j] = alpha;
-      s.q_alpha[3 * j + 1] = wrap_pi(alpha - kSlopeStep_rad);
-      s.q_alpha[3 * j + 2] = wrap_pi(alpha + kSlopeStep_rad);
-      s.q_mach[3 * j] = s.q_mach[3 * j + 1] = s.q_mach[3 * j + 2] = s.flow[j].mach;
+      s.q_alpha[j] = wrap_pi(s.alpha0[j] + 0.0);
+      s.q_mach[j] = s.flow[j].mach;
     }
   }
-  lookup_queries(s, 3 * nl * unf);
+  lookup_queries_with_slope(s, nl * unf);
   // Pass 2: per lane the effectiveness b_k, and per axis the saturated minimum-norm pattern.
   std::array<Eigen::Vector3d, kMaxGridFins> b;
   for (std::size_t l = 0; l < nl; ++l) {
     Eigen::Matrix3d bbt = Eigen::Matrix3d::Zero();
     for (std::size_t k = 0; k < unf; ++k) {
-      const std::size_t q = 3 * (l * unf + k);
-      b[k] = dmoment_from(s.flow[l * unf + k], 0.0, s.q_ca[q], s.q_cn[q], s.q_ca[q + 1], s.q_cn[q + 1], s.q_ca[q + 2],
-                          s.q_cn[q + 2]);
+      const std::size_t q = l * unf + k;
+      b[k] = dmoment_from(s.flow[q], 0.0, s.q_ca[q], s.q_cn[q], s.q_dca[q], s.q_dcn[q]);
       bbt += b[k] * b[k].transpose();
     }
     const double trace = bbt.trace();

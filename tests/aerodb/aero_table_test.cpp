@@ -75,6 +75,64 @@ TEST(AeroTable, IsLinearBetweenNodesInBatches) {
     for (std::size_t c = 0; c < 6; ++c) ASSERT_NEAR(out[c][i], f(c, m[i], a[i], b[i]), kInterpTol) << i;
 }
 
+TEST(AeroTable, SlopeAlongEachAxisIsTheCellsDerivativeAndTheValuesAreLookups) {
+  // f is linear in each variable, so inside a cell the interpolant's derivative along an axis is
+  // f's: df/dmach = 1 + a b / 2, df/dalpha = 2 + m b / 2, df/dbeta = -3 + m a / 2.
+  const AeroTable t = make_table(kMachNonUniform, kAlphaUniform, kBetaUniform);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> um(0, 8), ua(0, 3), ub(-0.2, 0.2);
+  const std::size_t n = 300;  // more than one kernel block
+  std::vector<double> m(n), a(n), b(n);
+  for (std::size_t i = 0; i < n; ++i) m[i] = um(rng), a[i] = ua(rng), b[i] = ub(rng);
+  auto columns = [&](std::vector<std::vector<double>>& store) {
+    store.assign(6, std::vector<double>(n));
+    std::vector<double*> ptrs;
+    for (auto& o : store) ptrs.push_back(o.data());
+    return ptrs;
+  };
+  std::vector<std::vector<double>> plain, values, slopes;
+  const auto p_plain = columns(plain);
+  ASSERT_EQ(t.lookup(n, m.data(), a.data(), b.data(), nullptr, p_plain, OutOfRange::kError), 0u);
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    const auto p_values = columns(values);
+    const auto p_slopes = columns(slopes);
+    ASSERT_EQ(t.lookup_with_slope(n, m.data(), a.data(), b.data(), nullptr, axis, p_values, p_slopes, OutOfRange::kError), 0u);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double want = axis == 0 ? 1 + 0.5 * a[i] * b[i] : axis == 1 ? 2 + 0.5 * m[i] * b[i] : -3 + 0.5 * m[i] * a[i];
+      for (std::size_t c = 0; c < 6; ++c) {
+        ASSERT_EQ(values[c][i], plain[c][i]) << "axis " << axis << " query " << i;
+        ASSERT_NEAR(slopes[c][i], want, 1e-9) << "axis " << axis << " query " << i;
+      }
+    }
+  }
+}
+
+TEST(AeroTable, SlopeIsZeroWhereClampedOrDegenerateAndNanForNan) {
+  const AeroTable t = make_table(kMachNonUniform, kAlphaUniform, kBetaUniform, {"CN"});
+  const std::vector<double> m = {1, 1, -1, 1}, a = {4, -1, 1, std::nan("")}, b = {0, 0, 0, 0};
+  std::vector<double> v(4), d(4);
+  std::vector<double*> pv{v.data()}, pd{d.data()};
+  EXPECT_EQ(t.lookup_with_slope(4, m.data(), a.data(), b.data(), nullptr, 1, pv, pd, OutOfRange::kClamp), 3u);
+  EXPECT_EQ(d[0], 0.0);                         // alpha above the range: flat
+  EXPECT_EQ(d[1], 0.0);                         // below it
+  EXPECT_NEAR(d[2], 2 + 0.5 * 0 * 0, 1e-9);     // clamped in Mach only: the alpha slope at Mach 0
+  EXPECT_TRUE(std::isnan(v[3]) && std::isnan(d[3]));
+  // A one-point axis: the table is constant along it.
+  const AeroTable flat = make_table({0.3, 0.6}, {0.0}, {0.0}, {"CA"});
+  const double m_in = 0.45, a_any = 2.0, b_any = -1.0;
+  EXPECT_EQ(flat.lookup_with_slope(1, &m_in, &a_any, &b_any, nullptr, 1, pv, pd, OutOfRange::kError), 0u);
+  EXPECT_NEAR(v[0], 0.5 * (f(0, 0.3, 0, 0) + f(0, 0.6, 0, 0)), kInterpTol);
+  EXPECT_EQ(d[0], 0.0);
+  // Between breakpoints of a table that is not multilinear: the cell's secant.
+  const AeroTable kink({axis("mach", "1", {0.0, 1.0}), axis("alpha_rad", "rad", {0.0, 1.0, 3.0}), axis("beta_rad", "rad", {0.0})},
+                       {"CN"}, {{0.0, 1.0, 5.0, 0.0, 1.0, 5.0}}, AeroMetadata{});
+  const double mm[3] = {0.5, 0.5, 0.5}, aa[3] = {0.25, 1.0, 2.0}, bb[3] = {0, 0, 0};
+  EXPECT_EQ(kink.lookup_with_slope(3, mm, aa, bb, nullptr, 1, pv, pd, OutOfRange::kError), 0u);
+  EXPECT_DOUBLE_EQ(d[0], 1.0);
+  EXPECT_DOUBLE_EQ(d[1], 2.0);  // at the breakpoint: the cell above it
+  EXPECT_DOUBLE_EQ(d[2], 2.0);
+}
+
 TEST(AeroTable, HoldsEdgeValueBeyondTheGridAndCountsClampedQueries) {
   const AeroTable t = make_table(kMachNonUniform, kAlphaUniform, kBetaUniform);
   const std::vector<double> m = {-1, 9, 1, 1, 1}, a = {1, 1, 4, 1, 1}, b = {0, 0, 0, 0.5, 0.1};

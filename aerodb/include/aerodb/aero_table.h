@@ -128,6 +128,16 @@ class AeroTable {
   std::size_t lookup(std::size_t n, const double* mach, const double* alpha_rad, const double* beta_rad,
                      const double* fourth, std::span<double* const> out, OutOfRange policy) const;
 
+  /// lookup() plus the interpolant's derivative along one axis: `slope_out[i_coef]` receives, for
+  /// each query, d(coefficient) / d(axis `slope_axis`: 0 mach, 1 alpha_rad, 2 beta_rad, 3 fourth)
+  /// in coefficient per axis unit, the slope of the query's cell (at a breakpoint, the cell above
+  /// it); 0 where the query is clamped on that axis or the axis is degenerate, NaN where an input
+  /// is NaN. The values are the bits of lookup(). The multilinear interpolant is continuous but its
+  /// slope jumps at breakpoints: a consumer that needs a smooth Jacobian must allow for that.
+  std::size_t lookup_with_slope(std::size_t n, const double* mach, const double* alpha_rad, const double* beta_rad,
+                                const double* fourth, std::size_t slope_axis, std::span<double* const> out,
+                                std::span<double* const> slope_out, OutOfRange policy) const;
+
   /// One query; `out` receives n_coefficients() values in coefficient_names() order. `fourth` is
   /// the altitude [m] or Reynolds number for a 4-axis table (ignored otherwise). Returns 1 if the
   /// query was clamped, else 0. Throws as lookup().
@@ -147,9 +157,9 @@ class AeroTable {
     std::size_t source_axis = 0;  ///< which axis (0..3) this active axis is
     int n = 0;
   };
-  template <int kActive>
+  template <int kActive, bool kSlope>
   std::size_t lookup_kernel(std::size_t n, const double* const* inputs, std::span<double* const> out,
-                            OutOfRange policy) const;
+                            OutOfRange policy, int slope_active, std::span<double* const> slope_out) const;
   template <int kActive>
   std::size_t lookup_one_kernel(const double* const* inputs, std::span<double> out, OutOfRange policy) const;
   [[noreturn]] void throw_out_of_range(std::size_t i_query, std::size_t axis, double value) const;

@@ -209,11 +209,11 @@ class GridFins {
                    const double* density_kgpm3, const double* mach, const std::array<const double*, 3>& w_B_radps) const;
   /// Moment of one fin about the CG at deflection `delta` from CA, CN at its incidence
   /// wrap_pi(atan2(-v_t, -v_x) + delta), and the moment's derivative with respect to delta from
-  /// CA, CN at that incidence and at the incidence -+ the slope step (table slope by central
-  /// differences). The coefficients come from batched table lookups (lookup_queries).
+  /// CA, CN and their slopes dCA/dalpha, dCN/dalpha [1/rad] at that incidence (the table cell's
+  /// slopes, from the same lookup: AeroTable::lookup_with_slope). The coefficients come from
+  /// batched table lookups (lookup_queries, lookup_queries_with_slope).
   static Eigen::Vector3d moment_from(const FinFlow& f, double delta, double ca, double cn);
-  static Eigen::Vector3d dmoment_from(const FinFlow& f, double delta, double ca, double cn, double ca_lo, double cn_lo,
-                                      double ca_hi, double cn_hi);
+  static Eigen::Vector3d dmoment_from(const FinFlow& f, double delta, double ca, double cn, double dca, double dcn);
 
   /// Work arrays of allocate() and control_authority(): per active lane and fin the flow, and
   /// the incidence queries of a pass, looked up in one batched call of the table.
@@ -222,12 +222,15 @@ class GridFins {
     std::vector<FinFlow> flow;       ///< [lane slot * nf + fin]
     std::vector<double> alpha0;      ///< [rad] atan2(-v_t, -v_x) per lane slot and fin
     std::vector<double> q_mach, q_alpha, q_beta, q_ca, q_cn;  ///< batched queries and results
+    std::vector<double> q_dca, q_dcn;  ///< [1/rad] slopes along alpha (lookup_queries_with_slope)
     std::vector<double> work;        ///< per-pass values (deflections, patterns)
     std::vector<std::uint8_t> flag;  ///< per-lane-slot state of the pass
     void reserve_queries(std::size_t n);
   };
   /// Looks up q_mach/q_alpha[0..n) into q_ca/q_cn (clamped, beta 0).
   void lookup_queries(GncScratch& s, std::size_t n) const;
+  /// The same, with the coefficients' slopes along alpha into q_dca/q_dcn.
+  void lookup_queries_with_slope(GncScratch& s, std::size_t n) const;
 
   GridFinConfig config_;
   int i_ca_ = 0, i_cn_ = 0;
