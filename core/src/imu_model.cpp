@@ -85,6 +85,7 @@ ImuConfig ImuConfig::navigation_grade() {
   c.accel.vrw_mpspsqrts = mps_per_sqrt_h(0.03);  // assumption (not in the brochure), Groves sec. 4.4
   c.accel.scale_factor_sigma = 100e-6;
   c.accel.misalignment_sigma_rad = 10e-6;
+  c.bias_gm_update_s = 1.0;
   return c;
 }
 
@@ -103,6 +104,7 @@ ImuConfig ImuConfig::tactical_grade() {
   c.accel.vrw_mpspsqrts = mps_per_sqrt_h(0.05);
   c.accel.scale_factor_sigma = 300e-6;
   c.accel.misalignment_sigma_rad = 100e-6;
+  c.bias_gm_update_s = 1.0;
   return c;
 }
 
@@ -126,6 +128,15 @@ void validate_imu_config(const ImuConfig& config, const std::string& where) {
   check_sigma(issues, a + "vrw_mpspsqrts", config.accel.vrw_mpspsqrts);
   check_small(issues, a + "scale_factor_sigma", config.accel.scale_factor_sigma);
   check_small(issues, a + "misalignment_sigma_rad", config.accel.misalignment_sigma_rad);
+  check_sigma(issues, where + ".bias_gm_update_s", config.bias_gm_update_s);
+  const double tau_min = std::min(config.gyro.bias_gm_tau_s, config.accel.bias_gm_tau_s);
+  if (std::isfinite(config.bias_gm_update_s) && std::isfinite(tau_min) && tau_min > 0.0 &&
+      config.bias_gm_update_s > 0.1 * tau_min) {
+    std::ostringstream out;
+    out << where << ".bias_gm_update_s = " << config.bias_gm_update_s
+        << ": must be at most a tenth of the shorter GM correlation time (" << tau_min << " s)";
+    issues.add(out.str());
+  }
   issues.throw_if_any();
 }
 
@@ -163,6 +174,14 @@ ImuModel::ImuModel(const ImuConfig& config, const ImuErrors& errors, const Norma
   accel_phi_ = std::exp(-dt_s / config.accel.bias_gm_tau_s);
   gyro_gm_drive_radps_ = config.gyro.bias_gm_sigma_radps * std::sqrt(1.0 - gyro_phi_ * gyro_phi_);
   accel_gm_drive_mps2_ = config.accel.bias_gm_sigma_mps2 * std::sqrt(1.0 - accel_phi_ * accel_phi_);
+  if (config.bias_gm_update_s > 0.0) {
+    gm_every_ = static_cast<std::uint64_t>(std::max(1.0, std::round(config.bias_gm_update_s / dt_s)));
+    const double hold_s = static_cast<double>(gm_every_) * dt_s;
+    gyro_phi_hold_ = std::exp(-hold_s / config.gyro.bias_gm_tau_s);
+    accel_phi_hold_ = std::exp(-hold_s / config.accel.bias_gm_tau_s);
+    gyro_drive_hold_ = config.gyro.bias_gm_sigma_radps * std::sqrt(1.0 - gyro_phi_hold_ * gyro_phi_hold_);
+    accel_drive_hold_ = config.accel.bias_gm_sigma_mps2 * std::sqrt(1.0 - accel_phi_hold_ * accel_phi_hold_);
+  }
   const double inv_sqrt_dt = 1.0 / std::sqrt(dt_s);
   gyro_white_radps_ = config.gyro.arw_radpsqrts * inv_sqrt_dt;
   accel_white_mps2_ = config.accel.vrw_mpspsqrts * inv_sqrt_dt;
@@ -176,6 +195,35 @@ ImuModel::ImuModel(const ImuConfig& config, const ImuErrors& errors, const Norma
   }
 }
 
+void ImuModel::advance_held_gm(std::uint64_t sample) {
+  const std::uint64_t due = sample / gm_every_;
+  while (gm_updates_ < due) {
+    ++gm_updates_;
+    const std::uint64_t c = 3 * gm_updates_;  // GM draw index 0 is the initial state
+    const std::uint64_t streams[2] = {stream_base_ + 2, stream_base_ + 3};
+    const std::uint64_t counters[2] = {c, c};
+    double n6[6];
+    noise_->standard_normal_triads(lane_, 2, streams, counters, n6);
+    for (int i = 0; i < 3; ++i) {
+      gyro_bias_gm_radps_(i) = gyro_phi_hold_ * gyro_bias_gm_radps_(i) + gyro_drive_hold_ * n6[i];
+      accel_bias_gm_mps2_(i) = accel_phi_hold_ * accel_bias_gm_mps2_(i) + accel_drive_hold_ * n6[3 + i];
+    }
+  }
+}
+
+void ImuModel::add_white(ImuSample& s, int n_samples) const {
+  const std::uint64_t c_white = 3 * k_;
+  const std::uint64_t streams[2] = {stream_base_ + 0, stream_base_ + 1};
+  const std::uint64_t counters[2] = {c_white, c_white};
+  double n6[6];
+  noise_->standard_normal_triads(lane_, 2, streams, counters, n6);
+  const double white_scale = n_samples == 1 ? 1.0 : 1.0 / std::sqrt(static_cast<double>(n_samples));
+  for (int i = 0; i < 3; ++i) {
+    s.w_IB_B_radps(i) += white_scale * gyro_white_radps_ * n6[i];
+    s.f_B_mps2(i) += white_scale * accel_white_mps2_ * n6[3 + i];
+  }
+}
+
 ImuSample ImuModel::measure(double t_s, const Vec3& f_B_mps2, const Vec3& w_IB_B_radps) {
   ImuSample s;
   s.t_s = t_s;
@@ -183,6 +231,12 @@ ImuSample ImuModel::measure(double t_s, const Vec3& f_B_mps2, const Vec3& w_IB_B
                accel_bias_gm_mps2_;
   s.w_IB_B_radps = w_IB_B_radps + errors_.gyro_scale_misalignment * w_IB_B_radps + errors_.gyro_bias_turn_on_radps +
                    gyro_bias_gm_radps_;
+  if (gm_every_ > 1) {  // held GM biases: white noise only, then the update due at the next sample
+    add_white(s, 1);
+    ++k_;
+    advance_held_gm(k_);
+    return s;
+  }
   const std::uint64_t c_white = 3 * k_;
   const std::uint64_t c_gm = 3 * (k_ + 1);  // GM draw index 0 is the initial state
   // One triad per stream, all four in one call: gyro white, accel white, gyro GM, accel GM.
@@ -208,6 +262,28 @@ ImuSample ImuModel::measure_mean(double t_s, int n_samples, const Vec3& f_B_mps2
   TOUCHDOWN_CHECK(n_samples >= 1, n_samples);
   if (n_samples == 1) return measure(t_s, f_B_mps2, w_mean_IB_B_radps);
   const double n = static_cast<double>(n_samples);
+  if (gm_every_ > 1) {
+    // Held GM biases: each held value weighted by its samples in [k, k + n), the updates applied
+    // where they fall (after the loop the bias is the next sample's).
+    Vec3 sum_g = Vec3::Zero(), sum_a = Vec3::Zero();
+    const std::uint64_t end = k_ + static_cast<std::uint64_t>(n_samples);
+    for (std::uint64_t j = k_; j < end;) {
+      const std::uint64_t seg_end = std::min(end, (j / gm_every_ + 1) * gm_every_);
+      const double count = static_cast<double>(seg_end - j);
+      sum_g += count * gyro_bias_gm_radps_;
+      sum_a += count * accel_bias_gm_mps2_;
+      j = seg_end;
+      advance_held_gm(j);
+    }
+    ImuSample s;
+    s.t_s = t_s;
+    s.f_B_mps2 = f_B_mps2 + errors_.accel_scale_misalignment * f_B_mps2 + errors_.accel_bias_turn_on_mps2 + sum_a / n;
+    s.w_IB_B_radps = w_mean_IB_B_radps + errors_.gyro_scale_misalignment * w_mean_IB_B_radps +
+                     errors_.gyro_bias_turn_on_radps + sum_g / n;
+    add_white(s, n_samples);
+    k_ = end;
+    return s;
+  }
   // Mean of phi^j over j = 0 .. n-1 (the GM bias each sample applies, without the driving noise
   // inside the interval) and the exact n-interval transition; kept for the last n (a window's
   // steps all use the same n).

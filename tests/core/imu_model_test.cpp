@@ -122,8 +122,15 @@ TEST(ImuModel, VelocityIncrementOverOneSecondHasVarianceVrwSquaredTimesT) {
               kZ * variance_rel_se(n));
 }
 
-TEST(ImuModel, GaussMarkovBiasHasSteadyStateVarianceAndExponentialAutocorrelation) {
+class ImuGmUpdate : public ::testing::TestWithParam<double> {};
+
+// Every sample, and held over 0.1 s (10 samples): the lags are whole update intervals, where the
+// held process is the GM process itself.
+INSTANTIATE_TEST_SUITE_P(EverySampleAndHeld, ImuGmUpdate, ::testing::Values(0.0, 0.1));
+
+TEST_P(ImuGmUpdate, GaussMarkovBiasHasSteadyStateVarianceAndExponentialAutocorrelation) {
   ImuConfig config;
+  config.bias_gm_update_s = GetParam();
   config.gyro.bias_gm_sigma_radps = 2e-6;
   config.gyro.bias_gm_tau_s = 1.0;
   config.accel.bias_gm_sigma_mps2 = 3e-4;
@@ -358,6 +365,86 @@ TEST(ImuModel, DrawsTheDocumentedStreamsAndCounters) {
   }
 }
 
+TEST(ImuModel, HeldGmBiasesChangeOnlyAtTheUpdatesWithTheDocumentedDraws) {
+  // bias_gm_update_s = 0.05 s at 0.01 s samples: K = 5. Between updates the bias is constant; the
+  // update taking effect at sample 5 j draws counters 3 j of streams s+2 (gyro) and s+3 (accel)
+  // with the exact 5-sample transition; the white noise keeps its per-sample counters 3 k.
+  ImuConfig config;
+  config.gyro.arw_radpsqrts = 1e-4;
+  config.gyro.bias_gm_sigma_radps = 2e-5;
+  config.gyro.bias_gm_tau_s = 0.5;
+  config.accel.vrw_mpspsqrts = 3e-3;
+  config.accel.bias_gm_sigma_mps2 = 4e-4;
+  config.accel.bias_gm_tau_s = 0.7;
+  config.bias_gm_update_s = 0.05;
+  validate_imu_config(config, "test");
+  const HashNormalSource noise(78);
+  const std::uint64_t lane = 2, s = 100;
+  const double dt = 0.01;
+  ImuModel imu(config, ImuErrors{}, noise, lane, s, dt);
+  const double phi_g = std::exp(-5 * dt / config.gyro.bias_gm_tau_s), phi_a = std::exp(-5 * dt / config.accel.bias_gm_tau_s);
+  Vec3 bg, ba;
+  for (int i = 0; i < 3; ++i) {
+    const auto ui = static_cast<std::uint64_t>(i);
+    bg(i) = config.gyro.bias_gm_sigma_radps * noise.standard_normal(lane, s + 2, ui);
+    ba(i) = config.accel.bias_gm_sigma_mps2 * noise.standard_normal(lane, s + 3, ui);
+  }
+  const Vec3 f(1.0, -2.0, 9.0), w(0.1, 0.0, -0.2);
+  for (std::uint64_t k = 0; k < 40; ++k) {
+    if (k > 0 && k % 5 == 0) {
+      for (int i = 0; i < 3; ++i) {
+        const auto c = 3 * (k / 5) + static_cast<std::uint64_t>(i);
+        bg(i) = phi_g * bg(i) + config.gyro.bias_gm_sigma_radps * std::sqrt(1.0 - phi_g * phi_g) * noise.standard_normal(lane, s + 2, c);
+        ba(i) = phi_a * ba(i) + config.accel.bias_gm_sigma_mps2 * std::sqrt(1.0 - phi_a * phi_a) * noise.standard_normal(lane, s + 3, c);
+      }
+    }
+    ASSERT_EQ(imu.gyro_bias_gm_radps(), bg) << k;  // the next sample's bias, updated eagerly
+    const ImuSample m = imu.measure(static_cast<double>(k) * dt, f, w);
+    for (int i = 0; i < 3; ++i) {
+      const auto ui = static_cast<std::uint64_t>(i);
+      const double wg = config.gyro.arw_radpsqrts / std::sqrt(dt) * noise.standard_normal(lane, s + 0, 3 * k + ui);
+      const double wa = config.accel.vrw_mpspsqrts / std::sqrt(dt) * noise.standard_normal(lane, s + 1, 3 * k + ui);
+      EXPECT_NEAR(m.w_IB_B_radps(i), w(i) + bg(i) + wg, 1e-15) << k << " " << i;
+      EXPECT_NEAR(m.f_B_mps2(i), f(i) + ba(i) + wa, 1e-14) << k << " " << i;
+    }
+  }
+}
+
+TEST(ImuModel, HeldGmMeanOverSamplesIsTheAverageOfMeasureAcrossUpdates) {
+  // Without white noise, measure_mean over n samples equals the average of n measure() calls, and
+  // leaves the same GM state, also when its interval straddles one or two updates (K = 7 samples,
+  // intervals of 3 and 9).
+  ImuConfig config = ImuConfig::tactical_grade();
+  config.gyro.arw_radpsqrts = 0.0;
+  config.accel.vrw_mpspsqrts = 0.0;
+  config.gyro.bias_gm_tau_s = config.accel.bias_gm_tau_s = 2.0;  // visible change per update
+  config.bias_gm_update_s = 0.14;
+  validate_imu_config(config, "test");
+  const HashNormalSource noise(5);
+  const double dt = 0.02;
+  const ImuErrors errors = sample_imu_errors(config, noise, 1, 40);
+  ImuModel a(config, errors, noise, 1, 40, dt), b(config, errors, noise, 1, 40, dt);
+  const Vec3 f(0.3, -0.1, 9.7), w(0.02, -0.01, 0.005);
+  int k = 0;
+  for (int n : {3, 3, 9, 3, 9, 9, 3}) {
+    const ImuSample m = a.measure_mean(k * dt, n, f, w);
+    Vec3 sum_f = Vec3::Zero(), sum_w = Vec3::Zero();
+    for (int j = 0; j < n; ++j) {
+      const ImuSample one = b.measure((k + j) * dt, f, w);
+      sum_f += one.f_B_mps2;
+      sum_w += one.w_IB_B_radps;
+    }
+    k += n;
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(m.f_B_mps2(i), sum_f(i) / n, 1e-13) << k;  // a few ulp of 9.7 m/s^2; the held values differ by ~1e-4
+      EXPECT_NEAR(m.w_IB_B_radps(i), sum_w(i) / n, 1e-16) << k;
+    }
+    EXPECT_EQ(a.accel_bias_gm_mps2(), b.accel_bias_gm_mps2()) << k;
+    EXPECT_EQ(a.gyro_bias_gm_radps(), b.gyro_bias_gm_radps()) << k;
+  }
+  EXPECT_NE(a.accel_bias_gm_mps2(), ImuModel(config, errors, noise, 1, 40, dt).accel_bias_gm_mps2());  // it moved
+}
+
 TEST(ImuModel, PrintsCostPerSample) {
   const ImuConfig config = ImuConfig::navigation_grade();
   const HashNormalSource noise(1);
@@ -400,6 +487,16 @@ TEST(ImuConfig, ValidationListsEveryBadFieldWithItsValue) {
     EXPECT_THAT(m, HasSubstr("mission.toml: navigation.imu.gyro.bias_gm_tau_s = -1: must be finite and > 0"));
     EXPECT_THAT(m, HasSubstr("navigation.imu.accel.vrw_mpspsqrts = nan"));
     EXPECT_THAT(m, HasSubstr("navigation.imu.accel.scale_factor_sigma = 0.5: must be < 0.1"));
+  }
+  ImuConfig hold = ImuConfig::navigation_grade();
+  hold.bias_gm_update_s = -1.0;
+  EXPECT_THROW(validate_imu_config(hold, "x"), InputError);
+  hold.bias_gm_update_s = 400.0;  // tau 3600 s: at most 360 s
+  try {
+    validate_imu_config(hold, "imu");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("imu.bias_gm_update_s = 400: must be at most a tenth of the shorter GM correlation time (3600 s)"));
   }
 }
 

@@ -113,6 +113,14 @@ struct AccelErrorSpec {
 struct ImuConfig {
   GyroErrorSpec gyro;
   AccelErrorSpec accel;
+  /// [s] Interval of the Gauss-Markov biases' updates (0: every sample). With an interval, both
+  /// in-run biases are a GM process sampled every round(bias_gm_update_s / dt) samples with the
+  /// exact transition over it and held in between (a zero-order hold of the same process, not an
+  /// approximation of its statistics at the update times). For correlation times of hundreds to
+  /// thousands of seconds a 1 s hold changes a bias by about sigma_gm sqrt(2 s / tau) (2.4 % of
+  /// sigma_gm at tau = 3600 s) between updates instead of in 50 steps, and saves the two GM triads
+  /// of the other samples (half the IMU's normals).
+  double bias_gm_update_s = 0.0;
 
   /// Navigation grade, after the Honeywell HG9900 IMU brochure (N61-1638-000-000), 1-sigma: gyro bias
   /// 0.0035 deg/h, ARW 0.002 deg/sqrt(h), gyro scale factor 5 ppm; accel bias 25 micro-g, accel scale
@@ -120,6 +128,7 @@ struct ImuConfig {
   /// assumptions of the order Groves (2nd ed., sec. 4.4) gives for navigation grade: VRW
   /// 0.03 m/s/sqrt(h), tau 3600 s, misalignment 10 micro-rad. The listed bias is taken as the turn-on
   /// sigma and half of it as the in-run Gauss-Markov sigma.
+  /// Both presets update their GM biases every second (bias_gm_update_s = 1; tau 3600 / 600 s).
   static ImuConfig navigation_grade();
   /// Tactical grade (for tests and comparisons; order of the Northrop Grumman LN-200 data sheet): gyro
   /// bias 1 deg/h, ARW 0.07 deg/sqrt(h), scale factor 100 ppm; accel bias 300 micro-g, VRW
@@ -135,7 +144,8 @@ struct ImuConfig {
   double accel_bias_sigma_mps2() const;
 };
 
-/// Checks every field of `config` (sigmas finite and >= 0, correlation times finite and > 0,
+/// Checks every field of `config` (sigmas finite and >= 0, correlation times finite and > 0, the GM
+/// update interval finite, >= 0 and at most a tenth of either correlation time,
 /// scale factor and misalignment sigmas < 0.1, i.e. inside the small-error model's range). `where`
 /// names the input (e.g. "mission.toml: navigation.imu"); each problem is reported as
 /// "<where>.gyro.bias_gm_tau_s = -1: must be > 0". Throws InputError listing all problems.
@@ -190,7 +200,10 @@ class ImuModel {
   ///   sigma_gm sqrt(n dt / (3 tau)) (0.4 % of sigma_gm for 5 samples of 0.02 s and tau = 3600 s).
   /// Draws with the counters of the first sample (white 3 k, GM 3 (k + 1)) and then advances the
   /// sample index by n_samples, so the draws of the skipped samples are never used. n_samples = 1 is
-  /// measure(). Precondition (TOUCHDOWN_CHECK): n_samples >= 1.
+  /// measure(). With a GM update interval of K > 1 samples (ImuConfig::bias_gm_update_s) the GM
+  /// biases are the held values instead: their mean over the samples is exact (each held value
+  /// weighted by its samples), the update that takes effect at sample j K (j >= 1) draws GM counters
+  /// 3 j, whichever call's interval contains it. Precondition (TOUCHDOWN_CHECK): n_samples >= 1.
   ImuSample measure_mean(double t_s, int n_samples, const Vec3& f_B_mps2, const Vec3& w_mean_IB_B_radps);
 
   /// [rad/s] true total gyro bias (turn-on + GM) that the next measure() call applies.
@@ -220,6 +233,14 @@ class ImuModel {
   Vec3 gyro_bias_gm_radps_ = Vec3::Zero();
   Vec3 accel_bias_gm_mps2_ = Vec3::Zero();
   std::uint64_t k_ = 0;  ///< index of the next sample
+  std::uint64_t gm_every_ = 1;    ///< samples per GM update (1: every sample)
+  std::uint64_t gm_updates_ = 0;  ///< held GM updates done (gm_every_ > 1)
+  double gyro_phi_hold_ = 1, accel_phi_hold_ = 1;      ///< exp(-K dt / tau)
+  double gyro_drive_hold_ = 0, accel_drive_hold_ = 0;  ///< sigma_gm sqrt(1 - phi_K^2)
+  /// gm_every_ > 1: applies the held updates due up to sample `sample` (its bias is then the held one).
+  void advance_held_gm(std::uint64_t sample);
+  /// gm_every_ > 1: the white noise of a mean over n samples from k_ (n = 1: one sample) added to `s`.
+  void add_white(ImuSample& s, int n_samples) const;
 };
 
 }  // namespace touchdown::core
