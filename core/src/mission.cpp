@@ -1735,9 +1735,9 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       // drag scale and the wind forecast, no lateral force, the landing burn as a gravity turn)
       // onto the target: ZEM-only guidance a = N ZEM / t_go^2 (N = 3 is the optimal constant gain
       // for a zero terminal miss with free terminal velocity; Zarchan, Tactical and Strategic
-      // Missile Guidance, 6th ed., ch. 8), re-predicted every 0.5 s. The terminal horizontal
-      // velocity is left free: the gravity-turn burn nulls it with the vertical.
-      if (t - last_predict_t[ui] >= 0.5 - 1e-9) {
+      // Missile Guidance, 6th ed., ch. 8), re-predicted every descent.predict_period_s. The terminal
+      // horizontal velocity is left free: the gravity-turn burn nulls it with the vertical.
+      if (t - last_predict_t[ui] >= m.descent.predict_period_s - 1e-9) {
         last_predict_t[ui] = t;
         Vec3 r_f;
         double tof;

@@ -143,6 +143,10 @@ struct DescentConfig {
   double qbar_min_pa = 1500.0;        ///< [Pa] below: no lateral steering (fins ineffective)
   double ballistic_drag_area_m2 = 12.0;  ///< [m^2] C_D A of the booster engine-first (impact predictor)
   double predictor_step_s = 1.0;      ///< [s] impact predictor step
+  /// [s] The aerodynamic descent re-predicts its landing point this often (between predictions the
+  /// ZEM law counts t_go down from the last one). A multiple of the GNC period is best: the
+  /// predictions then fall on the GNC grid at this spacing.
+  double predict_period_s = 0.5;
   /// [s] The descent aims the predicted landing point this many seconds of the forecast surface
   /// wind upwind of the target (0: at the target; needs wind_forecast).
   double upwind_aim_s = 0.0;
