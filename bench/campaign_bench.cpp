@@ -195,15 +195,17 @@ int main(int argc, char** argv) {
               "this process: %.0f MiB\n",
               rss_small, static_cast<unsigned long long>(rss_a), rss_large, static_cast<unsigned long long>(rss_b),
               static_cast<double>(self.ru_maxrss) / 1024.0);
-  // Draws of a 540 s flight: 12 per IMU measurement, one per step of the mission's schedule (a step
-  // window's coarse step draws its samples' mean at once), and 9 per 10 Hz GNSS epoch.
+  // Draws of a 540 s flight: 6 white per IMU measurement, one per step of the mission's schedule (a
+  // step window's coarse step draws its samples' mean at once), 6 GM per update (every step, or every
+  // imu.bias_gm_update_s), and 9 per 10 Hz GNSS epoch.
   const double step_s = c.mission.run.step_s;
   double steps = 540.0 / step_s;
   for (const touchdown::core::StepWindow& w : c.mission.run.step_windows) {
     const double span = std::max(0.0, std::min(w.until_s, 540.0) - w.from_s);
     steps -= span / step_s - span / w.step_s;
   }
-  const double draws = 12.0 * steps + 9.0 * 10.0 * 540.0;
+  const double gm_update_s = c.mission.navigation.imu.bias_gm_update_s;
+  const double draws = 6.0 * steps + 6.0 * (gm_update_s > 0.0 ? 540.0 / gm_update_s : steps) + 9.0 * 10.0 * 540.0;
   std::printf("6. sensor noise: %.1f ns per standard normal one at a time (Philox4x64-10 + AS 241), %.1f ns in the "
               "IMU's four-triad batches: %.2fx (same values: %s); a 540 s flight of this schedule (%.0f steps) "
               "draws %.0f: %.1f ms per run (checksum %.3f)\n",
