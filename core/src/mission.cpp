@@ -230,6 +230,9 @@ struct MissionBatch::Impl {
   std::vector<double> int_y, int_z, mom_x, mom_y, mom_z, err_angle, wn;
   std::vector<double> eng_mx, eng_my, eng_mz, fin_mx, fin_my, fin_mz, p_amb;
   std::vector<double> fin_auth_yz, fin_auth_x, ff_x, ff_y, ff_z, eng_auth_yz, cone_rad, lateral_cmd;
+  std::vector<double> fin_auth_new_yz, fin_auth_new_x;  ///< control_authority()'s output for the refreshed lanes
+  std::vector<std::uint8_t> fin_auth_due;    ///< lanes whose fin authority is refreshed this GNC step
+  std::vector<std::uint8_t> fin_auth_valid;  ///< lane has a fin authority since its fins became active
   std::vector<std::uint8_t> use_engines_for_control;
   std::vector<std::uint8_t> fins_take_feedforward;
   std::vector<std::uint8_t> fins_active;  ///< lane steers with its grid fins this GNC step  ///< powered with fins out: fins cancel the body aero moment
@@ -442,8 +445,11 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   entry_engines.assign(unp, m.entry_burn.engines);
   for (auto* a : {&dir_x, &dir_y, &dir_z, &roll_err, &w_x, &w_y, &w_z, &i_xx, &i_yy, &i_zz, &stiffness, &max_yz, &max_x,
                   &int_y, &int_z, &mom_x, &mom_y, &mom_z, &err_angle, &wn, &eng_mx, &eng_my, &eng_mz, &fin_mx, &fin_my,
-                  &fin_mz, &p_amb, &fin_auth_yz, &fin_auth_x, &ff_x, &ff_y, &ff_z, &eng_auth_yz, &cone_rad, &lateral_cmd})
+                  &fin_mz, &p_amb, &fin_auth_yz, &fin_auth_x, &ff_x, &ff_y, &ff_z, &eng_auth_yz, &cone_rad, &lateral_cmd,
+                  &fin_auth_new_yz, &fin_auth_new_x})
     a->assign(unp, 0.0);
+  fin_auth_due.assign(unp, 0);
+  fin_auth_valid.assign(unp, 0);
   use_engines_for_control.assign(unp, 1);
   fins_take_feedforward.assign(unp, 0);
   fins_active.assign(unp, 0);
@@ -1163,20 +1169,39 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
                           : 0;
     any_fins = any_fins || fins_active[ui];
   }
-  // On a fixed time grid (every 0.2 s of mission time), so that a lane's refresh times never depend
-  // on when another lane started to need the fins. The authority follows the dynamic pressure and
-  // Mach number, which change over seconds; session 12, 0.2 s instead of 0.1 s: 2000 runs at seeds
-  // 606 / 707 / 808 / 909 landed the same counts (1972 / 1967 / 1970 / 1972, records differing
-  // by rounding), about 3 % less CPU (the authority's 84 table lookups per lane and refresh).
-  constexpr double kFinAuthorityPeriod_s = 0.2;
-  const bool authority_due =
-      std::llround(t / h_gnc) % std::max(1L, std::lround(kFinAuthorityPeriod_s / h_gnc)) == 0;
-  if (any_fins && authority_due && m.descent.wind_estimate_tau_s > 0.0) {
-    estimate_wind(static_cast<double>(std::max(1L, std::lround(kFinAuthorityPeriod_s / h_gnc))) * h_gnc);
+  // On fixed time grids of mission time, so that a lane's refresh times never depend on when another
+  // lane started to need the fins. The authority follows the dynamic pressure and Mach number,
+  // which change over seconds: refreshed every 0.5 s, and at once for a lane whose fins have just
+  // become active (before session 14 such a lane had none until the next refresh). Session 12,
+  // 0.2 s instead of 0.1 s: the same landing counts at four seeds, about 3 % less CPU (the
+  // authority's 84 table lookups per lane and refresh); session 14, 0.5 s (with the new lanes'
+  // immediate refresh): docs/campaign_runner.md. The wind estimate keeps its 0.2 s.
+  constexpr double kFinAuthorityPeriod_s = 0.5;
+  constexpr double kWindEstimatePeriod_s = 0.2;
+  auto on_grid = [&](double period_s) {
+    return std::llround(t / h_gnc) % std::max(1L, std::lround(period_s / h_gnc)) == 0;
+  };
+  if (any_fins && on_grid(kWindEstimatePeriod_s) && m.descent.wind_estimate_tau_s > 0.0) {
+    estimate_wind(static_cast<double>(std::max(1L, std::lround(kWindEstimatePeriod_s / h_gnc))) * h_gnc);
   }
-  if (any_fins && authority_due) {
-    fins->control_authority(cg, v_air, dyn->density_kgpm3(), dyn->mach(), fin_auth_yz.data(), fin_auth_x.data(), w_B,
-                            fins_active.data());
+  const bool authority_due = on_grid(kFinAuthorityPeriod_s);
+  bool any_due = false;
+  for (int i = 0; i < np; ++i) {
+    const std::size_t ui = static_cast<std::size_t>(i);
+    if (!fins_active[ui]) fin_auth_valid[ui] = 0;
+    fin_auth_due[ui] = fins_active[ui] && (authority_due || !fin_auth_valid[ui]) ? 1 : 0;
+    any_due = any_due || fin_auth_due[ui];
+  }
+  if (any_due) {
+    fins->control_authority(cg, v_air, dyn->density_kgpm3(), dyn->mach(), fin_auth_new_yz.data(), fin_auth_new_x.data(),
+                            w_B, fin_auth_due.data());
+    for (int i = 0; i < np; ++i) {
+      const std::size_t ui = static_cast<std::size_t>(i);
+      if (!fin_auth_due[ui]) continue;
+      fin_auth_yz[ui] = fin_auth_new_yz[ui];
+      fin_auth_x[ui] = fin_auth_new_x[ui];
+      fin_auth_valid[ui] = 1;
+    }
   }
   for (int i = 0; i < np; ++i) {
     const std::size_t ui = static_cast<std::size_t>(i);
