@@ -231,6 +231,7 @@ struct MissionBatch::Impl {
   std::vector<double> eng_mx, eng_my, eng_mz, fin_mx, fin_my, fin_mz, p_amb;
   std::vector<double> fin_auth_yz, fin_auth_x, ff_x, ff_y, ff_z, eng_auth_yz, cone_rad, lateral_cmd;
   std::vector<double> fin_auth_new_yz, fin_auth_new_x;  ///< control_authority()'s output for the refreshed lanes
+  std::vector<double> stiffness_per_pa;  ///< [N m / rad / Pa] held aerodynamic stiffness schedule (NaN: none yet)
   std::vector<std::uint8_t> fin_auth_due;    ///< lanes whose fin authority is refreshed this GNC step
   std::vector<std::uint8_t> fin_auth_valid;  ///< lane has a fin authority since its fins became active
   std::vector<std::uint8_t> use_engines_for_control;
@@ -449,6 +450,7 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
                   &fin_auth_new_yz, &fin_auth_new_x})
     a->assign(unp, 0.0);
   fin_auth_due.assign(unp, 0);
+  stiffness_per_pa.assign(unp, kNaN);
   fin_auth_valid.assign(unp, 0);
   use_engines_for_control.assign(unp, 1);
   fins_take_feedforward.assign(unp, 0);
@@ -2030,9 +2032,23 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
     ff_x[ui] = 0.0;
     ff_y[ui] = -m_aero.y();
     ff_z[ui] = -m_aero.z();
-    const double alpha_t = std::acos(clamp((R_BE * unit_or(v_air, v_hat)).x(), -1.0, 1.0));
-    stiffness[ui] = qbar_air > 100.0 ? std::max(0.0, aero_stiffness_nmprad(*veh.aero_table, body_ix, mach_air, alpha_t, qbar_air, cg.x()))
-                                     : 0.0;
+    // The stiffness per pascal (the table's moment slope at the Mach number, total angle of attack
+    // and CG) is a gain schedule: refreshed on a 0.2 s grid of mission time (and at once when a
+    // lane's airflow becomes strong enough to have one), held in between, scaled by the present
+    // dynamic pressure every step. Its two table lookups per lane and step were about 3 % of a
+    // campaign's CPU (session 14).
+    constexpr double kStiffnessPeriod_s = 0.2;
+    if (qbar_air > 100.0) {
+      const bool due = std::llround(t / h_gnc) % std::max(1L, std::lround(kStiffnessPeriod_s / h_gnc)) == 0;
+      if (due || !std::isfinite(stiffness_per_pa[ui])) {
+        const double alpha_t = std::acos(clamp((R_BE * unit_or(v_air, v_hat)).x(), -1.0, 1.0));
+        stiffness_per_pa[ui] = std::max(0.0, aero_stiffness_nmprad(*veh.aero_table, body_ix, mach_air, alpha_t, 1.0, cg.x()));
+      }
+      stiffness[ui] = qbar_air * stiffness_per_pa[ui];
+    } else {
+      stiffness_per_pa[ui] = kNaN;
+      stiffness[ui] = 0.0;
+    }
   }
   if (rcs_hold) {
     rcs_phase_plane(i, d_B, false, w_B, h_gnc);
