@@ -164,6 +164,11 @@ GridFins::GridFins(GridFinConfig config, int n_lanes)
   TOUCHDOWN_CHECK(problem.empty(), problem);
   i_ca_ = c.table->coefficient_index("CA");
   i_cn_ = c.table->coefficient_index("CN");
+  for (int k = 0; k < c.count; ++k) {  // the same std::cos / std::sin values fin_flow computed per call
+    const double phi = c.azimuth_rad(k);
+    cos_azimuth_[static_cast<std::size_t>(k)] = std::cos(phi);
+    sin_azimuth_[static_cast<std::size_t>(k)] = std::sin(phi);
+  }
   // Slender-body crossflow about a circular cylinder (Nielsen, Missile Aerodynamics, 1960, ch. 5):
   // v_theta = -W sin(theta) (1 + a^2/r^2), v_r = W cos(theta) (1 - a^2/r^2).
   const double ratio2 = (c.body_radius_m / c.r_cp_m) * (c.body_radius_m / c.r_cp_m);
@@ -299,8 +304,7 @@ void GridFins::add_loads(const std::array<const double*, 3>& v_air_B_mps, const 
 GridFins::FinFlow GridFins::fin_flow(int fin, int lane, const CgArrays& cg, const std::array<const double*, 3>& v_air_B_mps,
                                      const double* density_kgpm3, const double* mach,
                                      const std::array<const double*, 3>& w_B_radps) const {
-  const double phi = config_.azimuth_rad(fin);
-  const double cphi = std::cos(phi), sphi = std::sin(phi);
+  const double cphi = cos_azimuth_[static_cast<std::size_t>(fin)], sphi = sin_azimuth_[static_cast<std::size_t>(fin)];
   const Eigen::Vector3d p(config_.x_cp_m, config_.r_cp_m * cphi, config_.r_cp_m * sphi);
   FinFlow f;
   f.r = p - Eigen::Vector3d(cg[0][lane], cg[1][lane], cg[2][lane]);

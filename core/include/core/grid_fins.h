@@ -234,6 +234,7 @@ class GridFins {
 
   GridFinConfig config_;
   int i_ca_ = 0, i_cn_ = 0;
+  std::array<double, kMaxGridFins> cos_azimuth_{}, sin_azimuth_{};  ///< per fin, for fin_flow (computed once)
   double upwash_tangential_ = 1, upwash_radial_ = 1;
   BatchState state_;    ///< per fin: command, deflection [rad]
   BatchState lane_;     ///< per lane: deploy command, deployed fraction
