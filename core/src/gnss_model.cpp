@@ -95,17 +95,22 @@ void GnssReceiver::observe(double t_s, const Vec3& p_EBcm_E_m, const Vec3& v_EBc
   if (t_s < t_epoch_s - kTimeTol_s) return;
   const std::uint64_t k = k_++;
   // The epoch's three triads in one call (the values of standard_normals() at these counters):
-  // GM driving noise, then the white position and velocity noise (unused in a dropout).
+  // GM driving noise, then the white position and velocity noise (unused in a dropout). Without a
+  // GM part (sigma 0, the default) its error stays exactly 0 and its triad is not drawn (the white
+  // triads keep their streams and counters, so the values are the same either way).
+  const bool gm_on = gm_drive_N_m_.x() != 0.0 || gm_drive_N_m_.y() != 0.0 || gm_drive_N_m_.z() != 0.0;
   const std::uint64_t streams[3] = {stream_base_ + 2, stream_base_ + 0, stream_base_ + 1};
   const std::uint64_t counters[3] = {3 * (k + 1), 3 * k, 3 * k};
-  double n9[9];
-  noise_->standard_normal_triads(lane_, 3, streams, counters, n9);
+  double n9[9] = {};
+  if (gm_on) noise_->standard_normal_triads(lane_, 3, streams, counters, n9);
+  else noise_->standard_normal_triads(lane_, 2, streams + 1, counters + 1, n9 + 3);
   const double* n_gm = n9;
   const double* n_p = n9 + 3;
   const double* n_v = n9 + 6;
   // The slowly varying error evolves at every epoch, also in a dropout.
   const Vec3 gm_N_m = gm_error_N_m_;
-  for (int i = 0; i < 3; ++i) gm_error_N_m_(i) = gm_phi_ * gm_error_N_m_(i) + gm_drive_N_m_(i) * n_gm[i];
+  if (gm_on)
+    for (int i = 0; i < 3; ++i) gm_error_N_m_(i) = gm_phi_ * gm_error_N_m_(i) + gm_drive_N_m_(i) * n_gm[i];
   if (in_dropout(t_s)) {
     ++dropped_;
     return;
