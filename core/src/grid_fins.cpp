@@ -374,9 +374,13 @@ void active_lanes(int n, const std::uint8_t* lane_mask, std::vector<int>& lanes)
 
 }  // namespace
 
-// allocate() and control_authority() below run their algebra lane by lane and gather every
-// pass's table lookups over the active lanes into one batched call (one query at a time, the
-// lookups were ~70 % of their cost: up to 124 per lane per GNC step). A lane's results depend only
+// allocate() and control_authority() below gather every pass's table lookups over the active lanes
+// into one batched call (one query at a time, the lookups were ~70 % of their cost: up to 124 per
+// lane per GNC step). control_authority() runs its algebra lane by lane; allocate() (session 14)
+// in fin-major arrays over the lanes still iterating, a loop over the lanes per pass (the moments
+// and their derivatives vectorised with simd_math's sincos), with the 3x3 solve by Cholesky in
+// closed form instead of Eigen's LDLT: about 2-3 % of a campaign's CPU; records change by rounding,
+// the landing counts at five seeds do not. A lane's results depend only
 // on its own inputs (tests/core/grid_fins_test.cpp checks each lane of a mixed, masked batch
 // against a batch of that lane alone, bit for bit). The batched lookup returns the bits of the
 // one-query lookup; against the former one-function-per-query code the moments differ in the last
@@ -416,69 +420,194 @@ void GridFins::allocate(const CgArrays& cg, const std::array<const double*, 3>& 
       delta[j] = std::clamp(col(kCommand, k)[i], -dmax, dmax);  // warm start: the last command
     }
   }
-  std::array<Eigen::Vector3d, kMaxGridFins> b;
-  std::array<double, kMaxGridFins> u_py{}, u_roll{};
+  // Per-fin geometry that does not depend on the lane: the fin's tangential axis (0, -sin, cos).
+  std::array<double, kMaxGridFins> e_ty{}, e_tz{};
+  for (std::size_t k = 0; k < unf; ++k) e_ty[k] = -sin_azimuth_[k], e_tz[k] = cos_azimuth_[k];
   for (int iter = 0; iter < kAllocationIterations; ++iter) {
     // Queries: incidence at the current deflection (coefficients and their slopes), lanes still
-    // iterating.
-    std::size_t nq = 0;
-    for (std::size_t l = 0; l < nl; ++l) {
-      if (!s.flag[l]) continue;
+    // iterating (slot j of this pass: the j-th such lane).
+    s.iter_lanes.clear();
+    for (std::size_t l = 0; l < nl; ++l)
+      if (s.flag[l]) s.iter_lanes.push_back(l);
+    const std::size_t nj = s.iter_lanes.size();
+    if (nj == 0) break;
+    for (std::size_t j = 0; j < nj; ++j) {
+      const std::size_t l = s.iter_lanes[j];
       for (std::size_t k = 0; k < unf; ++k) {
-        const std::size_t j = l * unf + k;
-        s.q_alpha[nq] = wrap_pi(s.alpha0[j] + delta[j]);
-        s.q_mach[nq] = s.flow[j].mach;
-        ++nq;
+        s.q_alpha[j * unf + k] = wrap_pi(s.alpha0[l * unf + k] + delta[l * unf + k]);
+        s.q_mach[j * unf + k] = s.flow[l * unf + k].mach;
       }
     }
-    if (nq == 0) break;
-    lookup_queries_with_slope(s, nq);
-    std::size_t q = 0;
-    for (std::size_t l = 0; l < nl; ++l) {
-      if (!s.flag[l]) continue;
-      const int i = s.lanes[l];
-      double* d = delta + l * unf;
-      const FinFlow* flow = s.flow.data() + l * unf;
-      // Affine model about the current deflections: M ~ m0 + sum_k b_k delta_k.
-      Eigen::Vector3d m0 = Eigen::Vector3d::Zero();
-      Eigen::Matrix3d bbt = Eigen::Matrix3d::Zero();
-      for (std::size_t k = 0; k < unf; ++k, ++q) {
-        b[k] = dmoment_from(flow[k], d[k], s.q_ca[q], s.q_cn[q], s.q_dca[q], s.q_dcn[q]);
-        m0 += moment_from(flow[k], d[k], s.q_ca[q], s.q_cn[q]) - b[k] * d[k];
-        bbt += b[k] * b[k].transpose();
+    lookup_queries_with_slope(s, nj * unf);
+    // The lane algebra in fin-major, slot-minor arrays, each pass a loop over the slots
+    // (vectorised; a slot's values depend only on its own lane).
+    AllocationScratch& a = s.alloc;
+    a.resize(nj, unf);
+    for (std::size_t k = 0; k < unf; ++k)
+      for (std::size_t j = 0; j < nj; ++j) {
+        const std::size_t l = s.iter_lanes[j];
+        const FinFlow& f = s.flow[l * unf + k];
+        const std::size_t q = j * unf + k;
+        double* at = a.fin(k);
+        at[AllocationScratch::kD * nj + j] = delta[l * unf + k];
+        at[AllocationScratch::kKq * nj + j] = f.k;
+        at[AllocationScratch::kRx * nj + j] = f.r.x();
+        at[AllocationScratch::kRy * nj + j] = f.r.y();
+        at[AllocationScratch::kRz * nj + j] = f.r.z();
+        at[AllocationScratch::kCa * nj + j] = s.q_ca[q];
+        at[AllocationScratch::kCn * nj + j] = s.q_cn[q];
+        at[AllocationScratch::kDca * nj + j] = s.q_dca[q];
+        at[AllocationScratch::kDcn * nj + j] = s.q_dcn[q];
       }
-      const double trace = bbt.trace();
-      if (!(trace > 0) || !std::isfinite(trace)) {  // no authority (stowed, no flow) or a bad input
-        for (std::size_t k = 0; k < unf; ++k) d[k] = 0.0;
-        s.flag[l] = 0;
-        continue;
+    double* __restrict m0x = a.lane(AllocationScratch::kM0x);
+    double* __restrict m0y = a.lane(AllocationScratch::kM0y);
+    double* __restrict m0z = a.lane(AllocationScratch::kM0z);
+    double* __restrict s11 = a.lane(AllocationScratch::kS11);
+    double* __restrict s12 = a.lane(AllocationScratch::kS12);
+    double* __restrict s13 = a.lane(AllocationScratch::kS13);
+    double* __restrict s22 = a.lane(AllocationScratch::kS22);
+    double* __restrict s23 = a.lane(AllocationScratch::kS23);
+    double* __restrict s33 = a.lane(AllocationScratch::kS33);
+    for (double* v : {m0x, m0y, m0z, s11, s12, s13, s22, s23, s33}) std::fill(v, v + nj, 0.0);
+    // Affine model about the current deflections: M ~ m0 + sum_k b_k delta_k, and B B^T.
+    for (std::size_t k = 0; k < unf; ++k) {
+      double* at = a.fin(k);
+      const double* __restrict d = at + AllocationScratch::kD * nj;
+      const double* __restrict kq = at + AllocationScratch::kKq * nj;
+      const double* __restrict rx = at + AllocationScratch::kRx * nj;
+      const double* __restrict ry = at + AllocationScratch::kRy * nj;
+      const double* __restrict rz = at + AllocationScratch::kRz * nj;
+      const double* __restrict ca = at + AllocationScratch::kCa * nj;
+      const double* __restrict cn = at + AllocationScratch::kCn * nj;
+      const double* __restrict dca = at + AllocationScratch::kDca * nj;
+      const double* __restrict dcn = at + AllocationScratch::kDcn * nj;
+      double* __restrict bx = at + AllocationScratch::kBx * nj;
+      double* __restrict by = at + AllocationScratch::kBy * nj;
+      double* __restrict bz = at + AllocationScratch::kBz * nj;
+      const double ety = e_ty[k], etz = e_tz[k];
+#pragma omp simd
+      for (std::size_t j = 0; j < nj; ++j) {
+        double sn, cs;
+        simd_math::sincos(d[j], sn, cs);
+        // The fin's force (x_B and e_t) and its derivative in the deflection (moment_from,
+        // dmoment_from), as moments r x F about the CG.
+        const double f_x = kq[j] * (ca[j] * cs + cn[j] * sn);
+        const double f_t = kq[j] * (cn[j] * cs - ca[j] * sn);
+        const double df_x = kq[j] * (dca[j] * cs - ca[j] * sn + dcn[j] * sn + cn[j] * cs);
+        const double df_t = kq[j] * (dcn[j] * cs - cn[j] * sn - dca[j] * sn - ca[j] * cs);
+        const double fy = f_t * ety, fz = f_t * etz, dfy = df_t * ety, dfz = df_t * etz;
+        const double mx = ry[j] * fz - rz[j] * fy, my = rz[j] * f_x - rx[j] * fz, mz = rx[j] * fy - ry[j] * f_x;
+        const double b_x = ry[j] * dfz - rz[j] * dfy, b_y = rz[j] * df_x - rx[j] * dfz, b_z = rx[j] * dfy - ry[j] * df_x;
+        bx[j] = b_x;
+        by[j] = b_y;
+        bz[j] = b_z;
+        m0x[j] += mx - b_x * d[j];
+        m0y[j] += my - b_y * d[j];
+        m0z[j] += mz - b_z * d[j];
+        s11[j] += b_x * b_x;
+        s12[j] += b_x * b_y;
+        s13[j] += b_x * b_z;
+        s22[j] += b_y * b_y;
+        s23[j] += b_y * b_z;
+        s33[j] += b_z * b_z;
       }
-      bbt.diagonal().array() += kRelativeRegularisation * trace;
-      const Eigen::LDLT<Eigen::Matrix3d> ldlt(bbt);
-      const Eigen::Vector3d m_des(moment_des_B_nm[0][i], moment_des_B_nm[1][i], moment_des_B_nm[2][i]);
-      const Eigen::Vector3d dm = m_des - m0;
-      const Eigen::Vector3d y_py = ldlt.solve(Eigen::Vector3d(0.0, dm.y(), dm.z()));
-      const Eigen::Vector3d y_roll = ldlt.solve(Eigen::Vector3d(dm.x(), 0.0, 0.0));
-      // Pitch/yaw first: scale its pattern into the limits; roll gets the remaining travel.
-      double scale_py = 1.0;
-      for (std::size_t k = 0; k < unf; ++k) {
-        u_py[k] = b[k].dot(y_py);
-        u_roll[k] = b[k].dot(y_roll);
-        if (std::fabs(u_py[k]) > dmax) scale_py = std::min(scale_py, dmax / std::fabs(u_py[k]));
+    }
+    // Minimum-norm solutions y = (B B^T + lambda I)^-1 rhs for the pitch/yaw and the roll parts
+    // (Cholesky of the regularised 3x3; lambda = kRelativeRegularisation trace keeps it positive
+    // definite where a direction has no authority).
+    double* __restrict pyx = a.lane(AllocationScratch::kPyx);
+    double* __restrict pyy = a.lane(AllocationScratch::kPyy);
+    double* __restrict pyz = a.lane(AllocationScratch::kPyz);
+    double* __restrict rlx = a.lane(AllocationScratch::kRlx);
+    double* __restrict rly = a.lane(AllocationScratch::kRly);
+    double* __restrict rlz = a.lane(AllocationScratch::kRlz);
+    double* __restrict ok = a.lane(AllocationScratch::kOk);
+    double* __restrict scale_py = a.lane(AllocationScratch::kScalePy);
+    double* __restrict scale_roll = a.lane(AllocationScratch::kScaleRoll);
+    double* __restrict moved = a.lane(AllocationScratch::kMoved);
+    std::array<const double*, 3> des{};
+    for (std::size_t c = 0; c < 3; ++c) des[c] = moment_des_B_nm[c];
+    for (std::size_t j = 0; j < nj; ++j) {  // the desired moments, gathered
+      const int i = s.lanes[s.iter_lanes[j]];
+      a.lane(AllocationScratch::kDesX)[j] = des[0][i];
+      a.lane(AllocationScratch::kDesY)[j] = des[1][i];
+      a.lane(AllocationScratch::kDesZ)[j] = des[2][i];
+    }
+    const double* __restrict dx_ = a.lane(AllocationScratch::kDesX);
+    const double* __restrict dy_ = a.lane(AllocationScratch::kDesY);
+    const double* __restrict dz_ = a.lane(AllocationScratch::kDesZ);
+#pragma omp simd
+    for (std::size_t j = 0; j < nj; ++j) {
+      const double trace = s11[j] + s22[j] + s33[j];
+      // No authority (stowed, no flow) or a bad input: zero deflections.
+      const bool good = (trace > 0.0) & (trace < std::numeric_limits<double>::infinity());
+      const double reg = kRelativeRegularisation * (good ? trace : 1.0);
+      const double a11 = (good ? s11[j] : 1.0) + reg, a22 = (good ? s22[j] : 1.0) + reg, a33 = (good ? s33[j] : 1.0) + reg;
+      const double a12 = good ? s12[j] : 0.0, a13 = good ? s13[j] : 0.0, a23 = good ? s23[j] : 0.0;
+      const double l11 = std::sqrt(a11);
+      const double l21 = a12 / l11, l31 = a13 / l11;
+      const double l22 = std::sqrt(std::fmax(a22 - l21 * l21, reg));
+      const double l32 = (a23 - l31 * l21) / l22;
+      const double l33 = std::sqrt(std::fmax(a33 - l31 * l31 - l32 * l32, reg));
+      const double e_x = dx_[j] - m0x[j], e_y = dy_[j] - m0y[j], e_z = dz_[j] - m0z[j];
+      // L z = rhs, then L^T y = z, for rhs = (0, e_y, e_z) and (e_x, 0, 0).
+      const double z1 = 0.0, z2 = e_y / l22, z3 = (e_z - l32 * z2) / l33;
+      pyz[j] = z3 / l33;
+      pyy[j] = (z2 - l32 * pyz[j]) / l22;
+      pyx[j] = (z1 - l21 * pyy[j] - l31 * pyz[j]) / l11;
+      const double w1 = e_x / l11, w2 = -l21 * w1 / l22, w3 = (-l31 * w1 - l32 * w2) / l33;
+      rlz[j] = w3 / l33;
+      rly[j] = (w2 - l32 * rlz[j]) / l22;
+      rlx[j] = (w1 - l21 * rly[j] - l31 * rlz[j]) / l11;
+      ok[j] = good ? 1.0 : 0.0;
+      scale_py[j] = 1.0;
+      scale_roll[j] = 1.0;
+      moved[j] = 0.0;
+    }
+    // Pitch/yaw first: scale its pattern into the limits; roll gets the remaining travel.
+    for (std::size_t k = 0; k < unf; ++k) {
+      double* at = a.fin(k);
+      const double* __restrict bx = at + AllocationScratch::kBx * nj;
+      const double* __restrict by = at + AllocationScratch::kBy * nj;
+      const double* __restrict bz = at + AllocationScratch::kBz * nj;
+      double* __restrict upy = at + AllocationScratch::kUpy * nj;
+      double* __restrict url = at + AllocationScratch::kUroll * nj;
+#pragma omp simd
+      for (std::size_t j = 0; j < nj; ++j) {
+        upy[j] = bx[j] * pyx[j] + by[j] * pyy[j] + bz[j] * pyz[j];
+        url[j] = bx[j] * rlx[j] + by[j] * rly[j] + bz[j] * rlz[j];
+        const double mag = std::fabs(upy[j]);
+        scale_py[j] = mag > dmax ? std::fmin(scale_py[j], dmax / mag) : scale_py[j];
       }
-      double scale_roll = 1.0;
-      for (std::size_t k = 0; k < unf; ++k) {
-        if (u_roll[k] == 0.0) continue;
-        const double room = dmax - std::copysign(1.0, u_roll[k]) * scale_py * u_py[k];
-        scale_roll = std::min(scale_roll, std::max(0.0, room / std::fabs(u_roll[k])));
+    }
+    for (std::size_t k = 0; k < unf; ++k) {
+      double* at = a.fin(k);
+      const double* __restrict upy = at + AllocationScratch::kUpy * nj;
+      const double* __restrict url = at + AllocationScratch::kUroll * nj;
+#pragma omp simd
+      for (std::size_t j = 0; j < nj; ++j) {
+        const double room = dmax - std::copysign(1.0, url[j]) * scale_py[j] * upy[j];
+        const double r = std::fmax(0.0, room / std::fabs(url[j]));
+        scale_roll[j] = url[j] != 0.0 ? std::fmin(scale_roll[j], r) : scale_roll[j];
       }
-      double moved = 0.0;
-      for (std::size_t k = 0; k < unf; ++k) {
-        const double next = std::clamp(scale_py * u_py[k] + scale_roll * u_roll[k], -dmax, dmax);
-        moved = std::max(moved, std::fabs(next - d[k]));
-        d[k] = next;
+    }
+    for (std::size_t k = 0; k < unf; ++k) {
+      double* at = a.fin(k);
+      double* __restrict d = at + AllocationScratch::kD * nj;
+      const double* __restrict upy = at + AllocationScratch::kUpy * nj;
+      const double* __restrict url = at + AllocationScratch::kUroll * nj;
+#pragma omp simd
+      for (std::size_t j = 0; j < nj; ++j) {
+        const double next = std::clamp(scale_py[j] * upy[j] + scale_roll[j] * url[j], -dmax, dmax);
+        const double step = ok[j] != 0.0 ? next : 0.0;
+        moved[j] = std::fmax(moved[j], std::fabs(step - d[j]));
+        d[j] = step;
       }
-      if (moved < kAllocationTolerance_rad) s.flag[l] = 0;
+    }
+    for (std::size_t j = 0; j < nj; ++j) {
+      const std::size_t l = s.iter_lanes[j];
+      for (std::size_t k = 0; k < unf; ++k) delta[l * unf + k] = a.fin(k)[AllocationScratch::kD * nj + j];
+      if (ok[j] == 0.0 || moved[j] < kAllocationTolerance_rad) s.flag[l] = 0;
     }
   }
   for (std::size_t l = 0; l < nl; ++l)

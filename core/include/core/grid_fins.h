@@ -217,8 +217,28 @@ class GridFins {
 
   /// Work arrays of allocate() and control_authority(): per active lane and fin the flow, and
   /// the incidence queries of a pass, looked up in one batched call of the table.
+  /// allocate()'s per-iteration lane algebra: per fin, per field, one value per slot (the lanes
+  /// still iterating), and per slot the lane's sums and solutions.
+  struct AllocationScratch {
+    enum FinField : std::size_t { kD, kKq, kRx, kRy, kRz, kCa, kCn, kDca, kDcn, kBx, kBy, kBz, kUpy, kUroll, kFinFields };
+    enum LaneField : std::size_t {
+      kM0x, kM0y, kM0z, kS11, kS12, kS13, kS22, kS23, kS33, kPyx, kPyy, kPyz, kRlx, kRly, kRlz, kOk, kScalePy,
+      kScaleRoll, kMoved, kDesX, kDesY, kDesZ, kLaneFields
+    };
+    std::size_t nj = 0;
+    std::vector<double> fins, lanes;
+    void resize(std::size_t n_slots, std::size_t n_fins) {
+      nj = n_slots;
+      if (fins.size() < n_slots * n_fins * kFinFields) fins.resize(n_slots * n_fins * kFinFields);
+      if (lanes.size() < n_slots * kLaneFields) lanes.resize(n_slots * kLaneFields);
+    }
+    double* fin(std::size_t k) { return fins.data() + k * kFinFields * nj; }
+    double* lane(std::size_t field) { return lanes.data() + field * nj; }
+  };
   struct GncScratch {
     std::vector<int> lanes;          ///< active lanes of the call
+    std::vector<std::size_t> iter_lanes;  ///< allocate(): lane slots still iterating, this pass
+    AllocationScratch alloc;
     std::vector<FinFlow> flow;       ///< [lane slot * nf + fin]
     std::vector<double> alpha0;      ///< [rad] atan2(-v_t, -v_x) per lane slot and fin
     std::vector<double> q_mach, q_alpha, q_beta, q_ca, q_cn;  ///< batched queries and results
