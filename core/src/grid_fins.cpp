@@ -377,12 +377,12 @@ void active_lanes(int n, const std::uint8_t* lane_mask, std::vector<int>& lanes)
 // allocate() and control_authority() below gather every pass's table lookups over the active lanes
 // into one batched call (one query at a time, the lookups were ~70 % of their cost: up to 124 per
 // lane per GNC step). control_authority() runs its algebra lane by lane; allocate() (session 14)
-// in fin-major arrays over the lanes still iterating, a loop over the lanes per pass (the moments
-// and their derivatives vectorised with simd_math's sincos), with the 3x3 solve by Cholesky in
-// closed form instead of Eigen's LDLT: about 2-3 % of a campaign's CPU; records change by rounding,
-// the landing counts at five seeds do not. A lane's results depend only
-// on its own inputs (tests/core/grid_fins_test.cpp checks each lane of a mixed, masked batch
-// against a batch of that lane alone, bit for bit). The batched lookup returns the bits of the
+// runs it in fin-major arrays over the lanes still iterating, one loop over the lanes per pass
+// (the moments and their derivatives vectorised with simd_math's sincos), with the 3x3 solve by
+// Cholesky in closed form instead of Eigen's LDLT: about 2-3 % of a campaign's CPU; records change
+// by rounding, the landing counts at five seeds do not. A lane's results depend only on its own
+// inputs (tests/core/grid_fins_test.cpp checks each lane of a mixed, masked batch against a batch
+// of that lane alone, bit for bit). The batched lookup returns the bits of the
 // one-query lookup; against the former one-function-per-query code the moments differ in the last
 // bits (the compiler contracts the split arithmetic differently): 2000 runs at seeds 606 and 707
 // land the same counts (docs/campaign_runner.md, session 10).
