@@ -37,6 +37,20 @@ constexpr int kAllocationIterations = 3;
 // lane in flight needs 1.2 steps on average (session 12: 3 fixed steps were 5 % of a campaign).
 constexpr double kAllocationTolerance_rad = 0.05 * kDegToRad;
 
+// One fin's force along x_B and along its tangential axis e_t, k (CA cos d + CN sin d) and
+// k (CN cos d - CA sin d), from its coefficients at the incidence and sin / cos of the deflection
+// d; and the derivative of both in d, given the coefficients' slopes in the incidence (which moves
+// with d). The loads, the allocation's vectorised pass and moment_from / dmoment_from share these.
+inline void fin_force(double k, double ca, double cn, double sn, double cs, double& f_x, double& f_t) {
+  f_x = k * (ca * cs + cn * sn);
+  f_t = k * (cn * cs - ca * sn);
+}
+inline void fin_force_slope(double k, double ca, double cn, double dca, double dcn, double sn, double cs, double& df_x,
+                            double& df_t) {
+  df_x = k * (dca * cs - ca * sn + dcn * sn + cn * cs);
+  df_t = k * (dcn * cs - cn * sn - dca * sn - ca * cs);
+}
+
 std::string format_number(double value) {
   std::ostringstream out;
   out.precision(12);
@@ -287,8 +301,8 @@ void GridFins::add_loads(const std::array<const double*, 3>& v_air_B_mps, const 
                                                                  coefficients, aerodb::OutOfRange::kClamp));
 #pragma omp simd
     for (int i = 0; i < n; ++i) {
-      const double f_x = kq[i] * (ca[i] * cd[i] + cn[i] * sd[i]);
-      const double f_t = kq[i] * (cn[i] * cd[i] - ca[i] * sd[i]);
+      double f_x, f_t;
+      fin_force(kq[i], ca[i], cn[i], sd[i], cd[i], f_x, f_t);
       const double f_y = -f_t * sphi, f_z = f_t * cphi;
       const double rx = px - cgx[i], ry = py - cgy[i], rz = pz - cgz[i];
       fx[i] += f_x;
@@ -324,8 +338,8 @@ GridFins::FinFlow GridFins::fin_flow(int fin, int lane, const CgArrays& cg, cons
 Eigen::Vector3d GridFins::moment_from(const FinFlow& f, double delta, double ca, double cn) {
   double sn, cs;
   simd_math::sincos(delta, sn, cs);
-  const double f_x = f.k * (ca * cs + cn * sn);
-  const double f_t = f.k * (cn * cs - ca * sn);
+  double f_x, f_t;
+  fin_force(f.k, ca, cn, sn, cs, f_x, f_t);
   const Eigen::Vector3d force = Eigen::Vector3d(f_x, 0.0, 0.0) + f_t * f.e_t;
   return f.r.cross(force);
 }
@@ -333,8 +347,8 @@ Eigen::Vector3d GridFins::moment_from(const FinFlow& f, double delta, double ca,
 Eigen::Vector3d GridFins::dmoment_from(const FinFlow& f, double delta, double ca, double cn, double dca, double dcn) {
   double sn, cs;
   simd_math::sincos(delta, sn, cs);
-  const double df_x = f.k * (dca * cs - ca * sn + dcn * sn + cn * cs);
-  const double df_t = f.k * (dcn * cs - cn * sn - dca * sn - ca * cs);
+  double df_x, df_t;
+  fin_force_slope(f.k, ca, cn, dca, dcn, sn, cs, df_x, df_t);
   return f.r.cross(Eigen::Vector3d(df_x, 0.0, 0.0) + df_t * f.e_t);
 }
 
@@ -491,10 +505,9 @@ void GridFins::allocate(const CgArrays& cg, const std::array<const double*, 3>& 
         simd_math::sincos(d[j], sn, cs);
         // The fin's force (x_B and e_t) and its derivative in the deflection (moment_from,
         // dmoment_from), as moments r x F about the CG.
-        const double f_x = kq[j] * (ca[j] * cs + cn[j] * sn);
-        const double f_t = kq[j] * (cn[j] * cs - ca[j] * sn);
-        const double df_x = kq[j] * (dca[j] * cs - ca[j] * sn + dcn[j] * sn + cn[j] * cs);
-        const double df_t = kq[j] * (dcn[j] * cs - cn[j] * sn - dca[j] * sn - ca[j] * cs);
+        double f_x, f_t, df_x, df_t;
+        fin_force(kq[j], ca[j], cn[j], sn, cs, f_x, f_t);
+        fin_force_slope(kq[j], ca[j], cn[j], dca[j], dcn[j], sn, cs, df_x, df_t);
         const double fy = f_t * ety, fz = f_t * etz, dfy = df_t * ety, dfz = df_t * etz;
         const double mx = ry[j] * fz - rz[j] * fy, my = rz[j] * f_x - rx[j] * fz, mz = rx[j] * fy - ry[j] * f_x;
         const double b_x = ry[j] * dfz - rz[j] * dfy, b_y = rz[j] * df_x - rx[j] * dfz, b_z = rx[j] * dfy - ry[j] * df_x;
