@@ -327,9 +327,9 @@ TEST(NormalSource, BatchDrawsEqualSingleDraws) {
   }
 }
 
-TEST(ImuModel, DrawsTheDocumentedStreamsAndCounters) {
-  // White noise and GM biases recomputed from the header's formulas with single standard_normal()
-  // calls at streams s+0..s+3, counters 3 k + axis (GM: 3 (k + 1) + axis, 0..2 its initial state).
+/// The IMU of the draw-by-draw tests: white noise on both sensors and GM biases with short
+/// correlation times, so that every draw shows in the output.
+ImuConfig draws_test_config() {
   ImuConfig config;
   config.gyro.arw_radpsqrts = 1e-4;
   config.gyro.bias_gm_sigma_radps = 2e-5;
@@ -337,17 +337,31 @@ TEST(ImuModel, DrawsTheDocumentedStreamsAndCounters) {
   config.accel.vrw_mpspsqrts = 3e-3;
   config.accel.bias_gm_sigma_mps2 = 4e-4;
   config.accel.bias_gm_tau_s = 0.7;
+  return config;
+}
+
+/// The initial (steady-state) GM biases recomputed from their documented draws: counters 0..2 of
+/// streams s+2 (gyro) and s+3 (accel).
+void initial_gm_biases(const ImuConfig& config, const NormalSource& noise, std::uint64_t lane, std::uint64_t s, Vec3& bg,
+                       Vec3& ba) {
+  for (int i = 0; i < 3; ++i) {
+    const auto ui = static_cast<std::uint64_t>(i);
+    bg(i) = config.gyro.bias_gm_sigma_radps * noise.standard_normal(lane, s + 2, ui);
+    ba(i) = config.accel.bias_gm_sigma_mps2 * noise.standard_normal(lane, s + 3, ui);
+  }
+}
+
+TEST(ImuModel, DrawsTheDocumentedStreamsAndCounters) {
+  // White noise and GM biases recomputed from the header's formulas with single standard_normal()
+  // calls at streams s+0..s+3, counters 3 k + axis (GM: 3 (k + 1) + axis, 0..2 its initial state).
+  const ImuConfig config = draws_test_config();
   const HashNormalSource noise(77);
   const std::uint64_t lane = 5, s = 100;
   const double dt = 0.01;
   ImuModel imu(config, ImuErrors{}, noise, lane, s, dt);
   const double phi_g = std::exp(-dt / config.gyro.bias_gm_tau_s), phi_a = std::exp(-dt / config.accel.bias_gm_tau_s);
   Vec3 bg, ba;
-  for (int i = 0; i < 3; ++i) {
-    const auto ui = static_cast<std::uint64_t>(i);
-    bg(i) = config.gyro.bias_gm_sigma_radps * noise.standard_normal(lane, s + 2, ui);
-    ba(i) = config.accel.bias_gm_sigma_mps2 * noise.standard_normal(lane, s + 3, ui);
-  }
+  initial_gm_biases(config, noise, lane, s, bg, ba);
   const Vec3 f(1.0, -2.0, 9.0), w(0.1, 0.0, -0.2);
   for (std::uint64_t k = 0; k < 50; ++k) {
     const ImuSample m = imu.measure(static_cast<double>(k) * dt, f, w);
@@ -369,13 +383,7 @@ TEST(ImuModel, HeldGmBiasesChangeOnlyAtTheUpdatesWithTheDocumentedDraws) {
   // bias_gm_update_s = 0.05 s at 0.01 s samples: K = 5. Between updates the bias is constant; the
   // update taking effect at sample 5 j draws counters 3 j of streams s+2 (gyro) and s+3 (accel)
   // with the exact 5-sample transition; the white noise keeps its per-sample counters 3 k.
-  ImuConfig config;
-  config.gyro.arw_radpsqrts = 1e-4;
-  config.gyro.bias_gm_sigma_radps = 2e-5;
-  config.gyro.bias_gm_tau_s = 0.5;
-  config.accel.vrw_mpspsqrts = 3e-3;
-  config.accel.bias_gm_sigma_mps2 = 4e-4;
-  config.accel.bias_gm_tau_s = 0.7;
+  ImuConfig config = draws_test_config();
   config.bias_gm_update_s = 0.05;
   validate_imu_config(config, "test");
   const HashNormalSource noise(78);
@@ -384,11 +392,7 @@ TEST(ImuModel, HeldGmBiasesChangeOnlyAtTheUpdatesWithTheDocumentedDraws) {
   ImuModel imu(config, ImuErrors{}, noise, lane, s, dt);
   const double phi_g = std::exp(-5 * dt / config.gyro.bias_gm_tau_s), phi_a = std::exp(-5 * dt / config.accel.bias_gm_tau_s);
   Vec3 bg, ba;
-  for (int i = 0; i < 3; ++i) {
-    const auto ui = static_cast<std::uint64_t>(i);
-    bg(i) = config.gyro.bias_gm_sigma_radps * noise.standard_normal(lane, s + 2, ui);
-    ba(i) = config.accel.bias_gm_sigma_mps2 * noise.standard_normal(lane, s + 3, ui);
-  }
+  initial_gm_biases(config, noise, lane, s, bg, ba);
   const Vec3 f(1.0, -2.0, 9.0), w(0.1, 0.0, -0.2);
   for (std::uint64_t k = 0; k < 40; ++k) {
     if (k > 0 && k % 5 == 0) {
