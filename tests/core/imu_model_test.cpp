@@ -351,6 +351,20 @@ void initial_gm_biases(const ImuConfig& config, const NormalSource& noise, std::
   }
 }
 
+/// Sample k of an IMU without constant errors is truth + GM bias + white noise, the white noise
+/// recomputed from its documented draws: counters 3 k + axis of streams s+0 (gyro) and s+1 (accel).
+void expect_sample(const ImuSample& m, const Vec3& f, const Vec3& w, const Vec3& bg, const Vec3& ba,
+                   const ImuConfig& config, const NormalSource& noise, std::uint64_t lane, std::uint64_t s,
+                   std::uint64_t k, double dt) {
+  for (int i = 0; i < 3; ++i) {
+    const auto ui = static_cast<std::uint64_t>(i);
+    const double wg = config.gyro.arw_radpsqrts / std::sqrt(dt) * noise.standard_normal(lane, s + 0, 3 * k + ui);
+    const double wa = config.accel.vrw_mpspsqrts / std::sqrt(dt) * noise.standard_normal(lane, s + 1, 3 * k + ui);
+    EXPECT_NEAR(m.w_IB_B_radps(i), w(i) + bg(i) + wg, 1e-15) << k << " " << i;
+    EXPECT_NEAR(m.f_B_mps2(i), f(i) + ba(i) + wa, 1e-14) << k << " " << i;
+  }
+}
+
 TEST(ImuModel, DrawsTheDocumentedStreamsAndCounters) {
   // White noise and GM biases recomputed from the header's formulas with single standard_normal()
   // calls at streams s+0..s+3, counters 3 k + axis (GM: 3 (k + 1) + axis, 0..2 its initial state).
@@ -364,13 +378,9 @@ TEST(ImuModel, DrawsTheDocumentedStreamsAndCounters) {
   initial_gm_biases(config, noise, lane, s, bg, ba);
   const Vec3 f(1.0, -2.0, 9.0), w(0.1, 0.0, -0.2);
   for (std::uint64_t k = 0; k < 50; ++k) {
-    const ImuSample m = imu.measure(static_cast<double>(k) * dt, f, w);
+    expect_sample(imu.measure(static_cast<double>(k) * dt, f, w), f, w, bg, ba, config, noise, lane, s, k, dt);
     for (int i = 0; i < 3; ++i) {
       const auto ui = static_cast<std::uint64_t>(i);
-      const double wg = config.gyro.arw_radpsqrts / std::sqrt(dt) * noise.standard_normal(lane, s + 0, 3 * k + ui);
-      const double wa = config.accel.vrw_mpspsqrts / std::sqrt(dt) * noise.standard_normal(lane, s + 1, 3 * k + ui);
-      EXPECT_NEAR(m.w_IB_B_radps(i), w(i) + bg(i) + wg, 1e-15) << k << " " << i;
-      EXPECT_NEAR(m.f_B_mps2(i), f(i) + ba(i) + wa, 1e-14) << k << " " << i;
       bg(i) = phi_g * bg(i) + config.gyro.bias_gm_sigma_radps * std::sqrt(1.0 - phi_g * phi_g) *
                                   noise.standard_normal(lane, s + 2, 3 * (k + 1) + ui);
       ba(i) = phi_a * ba(i) + config.accel.bias_gm_sigma_mps2 * std::sqrt(1.0 - phi_a * phi_a) *
@@ -403,14 +413,7 @@ TEST(ImuModel, HeldGmBiasesChangeOnlyAtTheUpdatesWithTheDocumentedDraws) {
       }
     }
     ASSERT_EQ(imu.gyro_bias_gm_radps(), bg) << k;  // the next sample's bias, updated eagerly
-    const ImuSample m = imu.measure(static_cast<double>(k) * dt, f, w);
-    for (int i = 0; i < 3; ++i) {
-      const auto ui = static_cast<std::uint64_t>(i);
-      const double wg = config.gyro.arw_radpsqrts / std::sqrt(dt) * noise.standard_normal(lane, s + 0, 3 * k + ui);
-      const double wa = config.accel.vrw_mpspsqrts / std::sqrt(dt) * noise.standard_normal(lane, s + 1, 3 * k + ui);
-      EXPECT_NEAR(m.w_IB_B_radps(i), w(i) + bg(i) + wg, 1e-15) << k << " " << i;
-      EXPECT_NEAR(m.f_B_mps2(i), f(i) + ba(i) + wa, 1e-14) << k << " " << i;
-    }
+    expect_sample(imu.measure(static_cast<double>(k) * dt, f, w), f, w, bg, ba, config, noise, lane, s, k, dt);
   }
 }
 
