@@ -2035,7 +2035,7 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
     // The stiffness per pascal (the table's moment slope at the Mach number, total angle of attack
     // and CG) is a gain schedule: refreshed on a 0.2 s grid of mission time (and at once when a
     // lane's airflow becomes strong enough to have one), held in between, scaled by the present
-    // dynamic pressure every step. Its two table lookups per lane and step were about 3 % of a
+    // dynamic pressure every step. Its two table lookups per lane and step were about 2 % of a
     // campaign's CPU (session 14).
     constexpr double kStiffnessPeriod_s = 0.2;
     if (qbar_air > 100.0) {
