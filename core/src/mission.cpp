@@ -206,6 +206,9 @@ struct MissionBatch::Impl {
   std::vector<std::uint8_t> out_of_propellant;
   std::vector<double> last_predict_t;
   std::vector<Vec3> imu_prev_w_B;  // true angular rate at the last step's end (gyro interpolation)
+  /// [m/s^2] specific force over the last step, body axes, one column of padded lanes per axis: its
+  /// four RK4 stages with the method's weights (1, 2, 2, 1) / 6, the mean the accelerometer integrates.
+  std::vector<double> imu_f_B_mps2;
   std::vector<Vec3> predicted_impact_E;
   std::vector<double> predicted_tof_s;
   /// Drag scale estimated in flight: measured specific force over the predictor's drag model while
@@ -423,6 +426,7 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   out_of_propellant.assign(unp, 0);
   last_predict_t.assign(unp, -1e9);
   imu_prev_w_B.assign(unp, Vec3::Constant(kNaN));
+  imu_f_B_mps2.assign(3 * unp, 0.0);
   predicted_impact_E.assign(unp, Vec3::Zero());
   predicted_tof_s.assign(unp, kNaN);
   drag_scale.assign(unp, 1.0);
@@ -661,7 +665,8 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
     const Vec3 v(x.at(kVx, i), x.at(kVy, i), x.at(kVz, i));
     const Quat q = Quat(x.at(kQw, i), x.at(kQx, i), x.at(kQy, i), x.at(kQz, i)).normalized();
     const Vec3 w(x.at(kWx, i), x.at(kWy, i), x.at(kWz, i));
-    Vec3 f_B(dyn->specific_force_B_mps2(0)[i], dyn->specific_force_B_mps2(1)[i], dyn->specific_force_B_mps2(2)[i]);
+    const std::size_t unp = static_cast<std::size_t>(np);
+    Vec3 f_B(imu_f_B_mps2[ui], imu_f_B_mps2[unp + ui], imu_f_B_mps2[2 * unp + ui]);
     if (!active[ui]) {
       // Held on the pad: the specific force is the reaction to gravity and the centrifugal term.
       const Vec3 g_E = gravitation_E(dyn->model().gravity, p) + Vec3(omega * omega * p.x(), omega * omega * p.y(), 0.0);
@@ -681,8 +686,12 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
     // The IMU samples at its own rate 1/h_imu (h = substeps h_imu): over a coarse step the mean
     // of its samples is the measurement over the step (white noise N / sqrt(h), biases averaged),
     // drawn at once (ImuModel::measure_mean: one draw per triad, not one per sample).
-    // The specific force is this step's (the loads are held over the step; the last derivative
-    // evaluation has this step's thrust). The angular rate is a state that moves within the step:
+    // The specific force is the step's mean: the RK4 stages' values with the method's weights (the
+    // loads are held over the step, but the mass, the air data and the aero force move). The last
+    // stage alone leads the mean by h/2 df/dt; in the ascent (the propellant burning off at 4 g,
+    // df/dt ~ 0.7 m/s^3) the filter took that for a velocity error of 0.17 m/s at 0.04 s steps
+    // and 0.33 m/s at 0.1 s, where the chi-square gate rejected 20 GNSS fixes in a row (session 14).
+    // The angular rate is a state that moves within the step:
     // each gyro sample sees it interpolated linearly between the step's start and end, so their
     // mean is the mean of the two (the trapezoid rule). The end value alone puts the gyro h/2
     // ahead of the body, an attitude error of (change of rate) x h/2 that no longer cancels when
@@ -2149,7 +2158,27 @@ void MissionBatch::run() {
       windows.push_back({static_cast<long>(std::ceil(w.from_s / h - 1e-9)), static_cast<long>(std::floor(w.until_s / h + 1e-9)), coarse});
   }
   std::size_t next_window = 0;
-  auto f = [&](double t, const StateView& xs, const StateView& dxs) { s.dyn->derivative(t, xs, dxs); };
+  // The derivative, accumulating the step's mean specific force for the IMU (stage weights 1, 2, 2,
+  // 1 over 6; `stage` is reset before each step).
+  int stage = 0;
+  auto f = [&](double t, const StateView& xs, const StateView& dxs) {
+    s.dyn->derivative(t, xs, dxs);
+    static constexpr double kWeight[4] = {1.0 / 6.0, 2.0 / 6.0, 2.0 / 6.0, 1.0 / 6.0};
+    const double wgt = kWeight[stage & 3];
+    const bool first = (stage & 3) == 0;
+    ++stage;
+    for (int a = 0; a < 3; ++a) {
+      double* __restrict acc = s.imu_f_B_mps2.data() + static_cast<std::size_t>(a) * static_cast<std::size_t>(s.np);
+      const double* __restrict fa = s.dyn->specific_force_B_mps2(a);
+      if (first) {
+#pragma omp simd
+        for (int i = 0; i < s.n; ++i) acc[i] = wgt * fa[i];
+      } else {
+#pragma omp simd
+        for (int i = 0; i < s.n; ++i) acc[i] += wgt * fa[i];
+      }
+    }
+  };
   // First evaluation: air data for the first loads and sensor sample.
   {
     BatchState dx(s.np, kNumRigidStates);
@@ -2176,6 +2205,7 @@ void MissionBatch::run() {
     if (!any) break;
     s.set_mass_properties();
     s.compute_loads(hk);
+    stage = 0;
     s.rk4->step(f, t, hk, s.x.view(), s.active.data());
     s.evaluations += 4;
     s.mass->consume(s.engines->total_mass_flow_kgps(), hk);

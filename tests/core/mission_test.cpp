@@ -527,7 +527,7 @@ TEST(Mission, CrossTrackLoopHoldsTheAscentPlaneInACrossWind) {
 }
 
 TEST(Mission, RcsAssistFiresInASaturatedLandingBurnAndChangesNothingBefore) {
-  // An 18 m/s wind from the east at every altitude, flown with and without the RCS pitch/yaw
+  // A 20 m/s wind from the east at every altitude, flown with and without the RCS pitch/yaw
   // assist (the drone-ship mission has it on). The gimbal saturates in the landing burn; there the
   // assist fires thrusters the roll phase plane alone does not, and spends nitrogen on it. Before
   // the landing burn the two flights are the same bits.
@@ -535,7 +535,7 @@ TEST(Mission, RcsAssistFiresInASaturatedLandingBurnAndChangesNothingBefore) {
   ASSERT_TRUE(on.landing_burn.rcs_pitch_yaw_assist);
   MissionConfig off = on;
   off.landing_burn.rcs_pitch_yaw_assist = false;
-  const Eigen::Vector3d wind_N(0.0, -18.0, 0.0);
+  const Eigen::Vector3d wind_N(0.0, -20.0, 0.0);
   const auto with = fly_in_steady_wind(on, wind_N), without = fly_in_steady_wind(off, wind_N);
   ASSERT_TRUE(with->record(0).touched_down && without->record(0).touched_down);
   const TrajectoryRecorder& a = *with->trajectory(0);
