@@ -327,6 +327,31 @@ TEST(Mission, GyroSamplesFollowTheRateWithinAStepSoAStepChangeDuringTheFlipLeave
   EXPECT_LT(r.nav_error_at_touchdown_m, 1.0);
 }
 
+TEST(Mission, TheFilterHoldsTheAscentVelocityOnCoarseStepsWithoutGatingAFix) {
+  // The drone-ship mission's ascent is flown at 0.1 s steps (data/missions/asds.toml). The IMU is
+  // given the step's mean specific force (the RK4 stages' weights); the last stage alone leads it
+  // by h/2 df/dt (about 0.035 m/s^2 at 4 g on 0.1 s steps), which the filter took for a velocity
+  // error of 0.33 m/s by 146 s, and its chi-square gate then rejected 20 GNSS fixes in a row. With
+  // the mean: 0.07 m/s at most (the GNSS's own noise), no fix gated in a row.
+  MissionConfig m = load_mission(source("data/missions/asds.toml"));
+  ASSERT_FALSE(m.run.step_windows.empty());
+  ASSERT_EQ(m.run.step_windows.front().step_s, 0.1);
+  m.limits.max_time_s = m.run.step_windows.front().until_s;
+  MissionOptions options;
+  options.record_trajectory = {true};
+  MissionBatch batch(m, {LaneInputs{}}, options);
+  batch.run();
+  const TrajectoryRecorder& tr = *batch.trajectory(0);
+  const std::vector<double>& t = column_named(tr, "t_s");
+  const std::vector<double>& err = column_named(tr, "nav_vel_err_mps");
+  double worst = 0.0;
+  for (std::size_t k = 0; k < t.size(); ++k)
+    if (t[k] >= 20.0) worst = std::max(worst, err[k]);
+  EXPECT_GT(t.back(), 150.0);
+  EXPECT_LT(worst, 0.12);
+  for (const std::string& line : batch.record(0).event_notes) EXPECT_EQ(line.find("rejected by the gate"), std::string::npos) << line;
+}
+
 TEST(Mission, NominalDroneShipFlightRunsEveryPhaseInOrderToTouchdown) {
   const MissionRecord& r = nominal_asds();
   const MissionEvent order[] = {MissionEvent::liftoff,          MissionEvent::throttle_down,  MissionEvent::throttle_up,
