@@ -707,6 +707,8 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
   if (perfect) return;
   nav->propagate(nav_samples.data(), nav_active.data(), h);
   int most_fixes = 0;
+  const double sparse_hz = m.navigation.gnss_rate_before_entry_hz;
+  const long sparse_every = sparse_hz > 0.0 ? std::lround(m.navigation.gnss.rate_hz / sparse_hz) : 1;
   for (int i = 0; i < n; ++i) {
     const std::size_t ui = static_cast<std::size_t>(i);
     nav_fix_count[ui] = 0;
@@ -715,7 +717,13 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
     const Vec3 v(x.at(kVx, i), x.at(kVy, i), x.at(kVz, i));
     gnss[ui]->observe(t, p, v);
     int& count = nav_fix_count[ui];
-    while (count < kGnssMaxPendingFixes && gnss[ui]->poll(t, nav_fixes[ui][static_cast<std::size_t>(count)])) ++count;
+    // Before the entry burn the filter may take one fix in `sparse_every` (by epoch, so the same
+    // fixes whatever the step): navigation.gnss_rate_before_entry_hz.
+    const bool sparse = sparse_every > 1 && phase[ui] < MissionPhase::entry_burn;
+    while (count < kGnssMaxPendingFixes && gnss[ui]->poll(t, nav_fixes[ui][static_cast<std::size_t>(count)])) {
+      const long epoch = std::lround(nav_fixes[ui][static_cast<std::size_t>(count)].t_valid_s * m.navigation.gnss.rate_hz);
+      if (!sparse || epoch % sparse_every == 0) ++count;
+    }
     most_fixes = std::max(most_fixes, count);
   }
   for (int k = 0; k < most_fixes; ++k) {
@@ -2133,6 +2141,11 @@ const TrajectoryRecorder* MissionBatch::trajectory(int lane) const {
   return impl_->traj.at(static_cast<std::size_t>(lane)).get();
 }
 long MissionBatch::derivative_evaluations() const { return impl_->evaluations; }
+std::uint64_t MissionBatch::gnss_fixes_processed(int lane) const {
+  TOUCHDOWN_CHECK(lane >= 0 && lane < impl_->n, lane, impl_->n);
+  if (impl_->m.navigation.mode == NavMode::perfect) return 0;
+  return impl_->nav->updates_applied(lane) + impl_->nav->updates_rejected(lane);
+}
 bool MissionBatch::predict_landing_point(int lane, const Vec3& p_E_m, const Vec3& v_E_mps, double mass_kg,
                                          double stop_alt_m, Vec3& point_E_m, double& tof_s) const {
   TOUCHDOWN_CHECK(lane >= 0 && lane < impl_->n, lane, impl_->n);

@@ -251,6 +251,7 @@ void parse_navigation(TomlReader& reader, const toml::table& t, NavigationConfig
                {"gnss_sigma_vertical_m", &g.sigma_down_m, 1.0, non_negative, ">= 0 m", "m"},
                {"gnss_sigma_velocity_mps", &g.sigma_velocity_mps, 1.0, non_negative, ">= 0 m/s", "m/s"},
                {"gnss_gate_chi2", &nav.gnss_gate_chi2, 1.0, non_negative, ">= 0", "chi-square threshold"},
+               {"gnss_rate_before_entry_hz", &nav.gnss_rate_before_entry_hz, 1.0, non_negative, ">= 0 Hz (0: every fix)", "Hz"},
                {"gnss_gate_reset_fixes", &reset_fixes, 1.0,
                 [](double v) { return v >= 0 && v <= 1e6 && v == std::floor(v); }, "an integer in [0, 1000000]",
                 "a count of GNSS fixes"}},
@@ -435,6 +436,13 @@ MissionConfig parse_mission(const std::string& text, const std::string& file, co
                    "must be >= the previous window's until_s = " + std::to_string(m.run.step_windows[k - 1].until_s) +
                        " s (windows in increasing time, not overlapping)");
     }
+  }
+  if (const double sparse = m.navigation.gnss_rate_before_entry_hz; sparse > 0.0) {
+    const double every = m.navigation.gnss.rate_hz / sparse;
+    if (!(every >= 1.0 - 1e-9) || std::fabs(every - std::round(every)) > 1e-6)
+      reader.add(root.get("navigation"), "navigation.gnss_rate_before_entry_hz",
+                 "must divide the receiver's rate navigation.gnss_rate_hz = " + std::to_string(m.navigation.gnss.rate_hz) +
+                     " Hz (a whole number of its fixes per fix taken)");
   }
   if (m.environment.earth.shape != EarthShape::wgs84_ellipsoid)
     reader.add(root.get("environment"), "environment.earth", "a mission flies over the WGS-84 ellipsoid");

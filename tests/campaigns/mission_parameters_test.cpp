@@ -230,11 +230,12 @@ TEST(MissionDispersions, RejectsAnEngineFailureOfAnEngineTheVehicleLacks) {
 }  // namespace
 
 TEST(DefaultCampaign, AFlatAscentIsCaughtByTheLoadBoundedFlightPathHold) {
-  // Run 1995 of the default campaign (seed 20261213): an 11 m/s surface wind leans the pitch-over
-  // early, and the flight-path-angle hold, limited to 3 deg off the velocity, cannot take it back
-  // (gamma 12 deg at 150 s against 24 deg nominal). MECO comes at 47 km and 4 kPa instead of 70 km
-  // and 0.3 kPa, the flip tumbles against the aerodynamic moment until the RCS gas is gone, and the
-  // booster falls to 100 kPa (structural_limit; 8 of 2000 runs). Allowing the hold 90 kPa deg / qbar
+  // Run 332 of the default campaign (seed 20261213; run 1995 until session 15, whose navigation
+  // changes moved it): an 11 m/s surface wind leans the pitch-over early, and the flight-path-angle
+  // hold, limited to 3 deg off the velocity, cannot take it back. MECO comes low and at a dynamic
+  // pressure of kilopascals (run 1995: 47 km and 4 kPa instead of 70 km and 0.3 kPa), the flip
+  // tumbles against the aerodynamic moment until the RCS gas is gone, and the booster falls to
+  // 100 kPa (structural_limit; 7 of 2000 runs in session 15). Allowing the hold 90 kPa deg / qbar
   // (at most 8 deg) low in the ascent keeps the turn on its reference, and the run flies on.
   const std::string root = TOUCHDOWN_SOURCE_DIR;
   const touchdown::core::MissionConfig m = touchdown::core::load_mission(root + "/data/missions/asds.toml");
@@ -242,7 +243,7 @@ TEST(DefaultCampaign, AFlatAscentIsCaughtByTheLoadBoundedFlightPathHold) {
   const tc::CampaignSpec spec =
       tc::load_campaign(root + "/data/campaigns/default.toml", tc::mission_parameter_registry(m));
   const tc::MissionDispersions d(m, spec, spec.seed);
-  const touchdown::core::LaneInputs in = d.lane_inputs(1995);
+  const touchdown::core::LaneInputs in = d.lane_inputs(332);
   touchdown::core::MissionConfig unbounded = m;
   unbounded.ascent.gamma_qalpha_max_parad = 0.0;
   touchdown::core::MissionBatch with(m, {in}), without(unbounded, {in});

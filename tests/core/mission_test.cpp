@@ -132,7 +132,7 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
                            "[coast]\nbraking_fraction = 1.5\n[entry_burn]\nengines = [1, 12]\n[descent]\nzem_gain = -1.0\nwind_forecast = \"yes\"\npredict_period_s = 0.0\n"
                            "[landing_burn]\nsensed_disturbance = 1\ngravity_turn_height_m = -10.0\nschedule_bounds_divert_only = 0\n"
                            "steer_percussion_point = \"yes\"\nrcs_pitch_yaw_assist = 2\ndivert_efficiency = 1.5\nlateral_brake_mps2 = -4.0\nlateral_brake_lag_s = -1.0\nglide_slope_deg = -1.0\n"
-                           "[navigation]\ngnss_gate_reset_fixes = 2.5\n[control]\nbraking_fraction = 1.5\n"
+                           "[navigation]\ngnss_gate_reset_fixes = 2.5\ngnss_rate_before_entry_hz = 3.0\n[control]\nbraking_fraction = 1.5\n"
                            "[run]\n[[run.step_windows]]\nfrom_s = 200.0\nuntil_s = 100.0\nstep_s = 0.03\n"
                            "[[run.step_windows]]\nfrom_s = 50.0\nuntil_s = 300.0\nstep_s = 0.04\n"
                            "[[run.step_windows]]\nfrom_s = 400.0\n[[failures]]\nengine = 3\n";
@@ -173,6 +173,9 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
     // Session 7: the navigation gate's lock-out recovery counts whole fixes.
     EXPECT_NE(what.find("navigation.gnss_gate_reset_fixes"), std::string::npos) << what;
     EXPECT_NE(what.find("an integer in [0, 1000000]"), std::string::npos) << what;
+    // Session 15: the filter's fix rate before the entry burn takes whole fixes of the receiver's 10 Hz.
+    EXPECT_NE(what.find("navigation.gnss_rate_before_entry_hz"), std::string::npos) << what;
+    EXPECT_NE(what.find("must divide the receiver's rate"), std::string::npos) << what;
     // Session 8: the attitude loop's braking curve takes a fraction of the authority.
     EXPECT_NE(what.find("control.braking_fraction"), std::string::npos) << what;
     EXPECT_NE(what.find("in [0, 1] (0: off)"), std::string::npos) << what;
@@ -350,6 +353,31 @@ TEST(Mission, TheFilterHoldsTheAscentVelocityOnCoarseStepsWithoutGatingAFix) {
   EXPECT_GT(t.back(), 150.0);
   EXPECT_LT(worst, 0.12);
   for (const std::string& line : batch.record(0).event_notes) EXPECT_EQ(line.find("rejected by the gate"), std::string::npos) << line;
+}
+
+TEST(Mission, TheFilterTakesOneFixASecondBeforeTheEntryBurnAndEveryFixFromIt) {
+  // The drone-ship mission's filter takes the 10 Hz receiver's fixes at 1 Hz until the entry burn
+  // starts (navigation.gnss_rate_before_entry_hz), all of them from then on; flown without the
+  // setting, it takes all of them throughout. Counts within a few fixes (the latency and the
+  // phase change fall between epochs); the flight lands either way.
+  MissionConfig sparse = load_mission(source("data/missions/asds.toml"));
+  ASSERT_EQ(sparse.navigation.gnss_rate_before_entry_hz, 1.0);
+  ASSERT_EQ(sparse.navigation.gnss.rate_hz, 10.0);
+  MissionConfig every = sparse;
+  every.navigation.gnss_rate_before_entry_hz = 0.0;
+  MissionBatch a(sparse, {LaneInputs{}}), b(every, {LaneInputs{}});
+  a.run();
+  b.run();
+  for (const MissionBatch* batch : {&a, &b}) {
+    const MissionRecord& r = batch->record(0);
+    EXPECT_EQ(r.outcome, Outcome::landed) << r.reason;
+  }
+  const double t_entry = event_time(a.record(0), MissionEvent::entry_burn_start);
+  const double t_end_a = a.record(0).t_end_s, t_end_b = b.record(0).t_end_s;
+  ASSERT_TRUE(std::isfinite(t_entry) && std::isfinite(t_end_a) && std::isfinite(t_end_b));
+  const double expected_a = t_entry * 1.0 + (t_end_a - t_entry) * 10.0;
+  EXPECT_NEAR(static_cast<double>(a.gnss_fixes_processed(0)), expected_a, 3.0);
+  EXPECT_NEAR(static_cast<double>(b.gnss_fixes_processed(0)), t_end_b * 10.0, 3.0);
 }
 
 TEST(Mission, NominalDroneShipFlightRunsEveryPhaseInOrderToTouchdown) {

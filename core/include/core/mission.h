@@ -141,6 +141,9 @@ class MissionBatch {
   const TrajectoryRecorder* trajectory(int lane) const;
   /// Derivative evaluations per lane so far (RK4: 4 per step), for benchmarks.
   long derivative_evaluations() const;
+  /// GNSS fixes lane `lane`'s filter has processed so far (applied or gated; none with perfect
+  /// navigation), for tests and diagnostics.
+  std::uint64_t gnss_fixes_processed(int lane) const;
   /// The GNC's landing-point prediction for lane `lane` from the point-mass state (ECEF position
   /// p_E_m [m], velocity v_E_mps [m/s], mass [kg]) with the lane's current estimates (drag scale,
   /// wind forecast, landing engine): the coast and drag, no entry burn, the landing burn lit when

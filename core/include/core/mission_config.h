@@ -202,6 +202,13 @@ struct NavigationConfig {
   /// in a row (20: 2 s at 10 Hz, where a false rejection at the 1e-5 gate happens once in 10^5
   /// fixes) the next one is taken with the covariance raised. 0: off.
   int gnss_gate_reset_fixes = 20;
+  /// [Hz] rate at which the filter takes the receiver's fixes from liftoff until the entry burn
+  /// starts (the fixes whose epoch k / gnss.rate_hz has k a multiple of gnss.rate_hz / this); every
+  /// fix from the entry burn on. 0: every fix throughout. The receiver runs at gnss.rate_hz either
+  /// way (its error processes and draws are the same). The ascent and the coast are flown on the
+  /// IMU between fixes; the entry burn, the descent and the landing, which aim with the estimate,
+  /// get the full rate (docs/gnc/navigation.md).
+  double gnss_rate_before_entry_hz = 0.0;
   NavInitialEstimate initial_sigmas;  ///< sigmas only (the mean is the truth at liftoff)
 };
 
