@@ -93,6 +93,18 @@ bool GnssReceiver::in_dropout(double t_s) const {
 void GnssReceiver::observe(double t_s, const Vec3& p_EBcm_E_m, const Vec3& v_EBcm_E_mps) {
   const double t_epoch_s = static_cast<double>(k_) / config_.rate_hz;
   if (t_s < t_epoch_s - kTimeTol_s) return;
+  // The latest epoch at or before t_s: a step longer than the epoch interval skips the epochs in
+  // between (a receiver at rate_hz produced them, the simulation does not sample them). Each fix
+  // keeps its epoch's noise counters, so the fix of an epoch is the same at any step. With steps
+  // no longer than 1 / rate_hz this is always k_ itself.
+  const std::uint64_t k_latest = static_cast<std::uint64_t>(std::floor((t_s + kTimeTol_s) * config_.rate_hz));
+  const bool gm_skip = gm_drive_N_m_.x() != 0.0 || gm_drive_N_m_.y() != 0.0 || gm_drive_N_m_.z() != 0.0;
+  for (; k_ < k_latest; ++k_) {  // the skipped epochs' Gauss-Markov steps, with their own draws
+    if (!gm_skip) continue;
+    double n_gm[3];
+    noise_->standard_normals(lane_, stream_base_ + 2, 3 * (k_ + 1), 3, n_gm);
+    for (int i = 0; i < 3; ++i) gm_error_N_m_(i) = gm_phi_ * gm_error_N_m_(i) + gm_drive_N_m_(i) * n_gm[i];
+  }
   const std::uint64_t k = k_++;
   // The epoch's three triads in one call (the values of standard_normals() at these counters):
   // GM driving noise, then the white position and velocity noise (unused in a dropout). Without a

@@ -53,6 +53,52 @@ TEST(GnssReceiver, DeliversTenHertzFixesValidAtTheEpochAfterTheLatency) {
   EXPECT_EQ(rx.epochs(), 11u);
 }
 
+TEST(GnssReceiver, AStepLongerThanTheEpochIntervalTakesTheLatestEpochWithItsOwnNoise) {
+  // Observed every 0.3 s, a 10 Hz receiver gives one fix per step, that of the latest epoch (0.3,
+  // 0.6, ... s: epochs 3, 6, ...), not the oldest unsampled one (it fell behind by two epochs per
+  // step, and then gave a fix at every step of a later finer stretch until it caught up). Each
+  // fix is the one the receiver gives for that epoch when observed every 0.1 s: the same white
+  // noise, and the Gauss-Markov error advanced over the skipped epochs with their own draws.
+  GnssConfig c;
+  c.latency_s = 0.0;
+  c.gm_sigma_north_east_m = 1.5;
+  c.gm_sigma_down_m = 3.0;
+  c.gm_tau_s = 2.0;
+  const HashNormalSource noise(41);
+  const EarthModel earth;
+  const Vec3 p_E = pad_point_E_m();
+  GnssReceiver fine(c, earth, noise, 3, 0), coarse(c, earth, noise, 3, 0);
+  std::vector<GnssFix> by_epoch;
+  GnssFix fix;
+  for (int k = 0; k <= 30; ++k) {
+    fine.observe(0.1 * k, p_E, Vec3::Zero());
+    ASSERT_TRUE(fine.poll(0.1 * k, fix));
+    by_epoch.push_back(fix);
+  }
+  int n = 0;
+  for (int k = 1; k <= 10; ++k) {
+    const double t = 0.3 * k;
+    coarse.observe(t, p_E, Vec3::Zero());
+    ASSERT_TRUE(coarse.poll(t, fix)) << t;
+    EXPECT_FALSE(coarse.poll(t, fix)) << "one fix per step";
+    const GnssFix& same = by_epoch[static_cast<std::size_t>(3 * k)];
+    EXPECT_NEAR(fix.t_valid_s, same.t_valid_s, 1e-12);
+    EXPECT_EQ(fix.p_EBcm_E_m, same.p_EBcm_E_m) << t;
+    EXPECT_EQ(fix.v_EBcm_E_mps, same.v_EBcm_E_mps) << t;
+    ++n;
+  }
+  EXPECT_EQ(n, 10);
+  EXPECT_EQ(coarse.epochs(), 31u);
+  // Back to 0.1 s steps: one fix per epoch again, no catching up.
+  for (int k = 31; k <= 35; ++k) {
+    coarse.observe(0.1 * k, p_E, Vec3::Zero());
+    int got = 0;
+    while (coarse.poll(0.1 * k, fix)) ++got;
+    EXPECT_EQ(got, 1) << k;
+    EXPECT_NEAR(fix.t_valid_s, 0.1 * k, 1e-12);
+  }
+}
+
 TEST(GnssReceiver, DropoutIntervalsSuppressFixesAndFixesResumeAfter) {
   GnssConfig c;
   c.latency_s = 0.0;
