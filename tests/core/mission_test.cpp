@@ -259,12 +259,12 @@ TEST(Mission, ThePredictorStepBarelyMovesTheNominalFlight) {
 }
 
 TEST(Mission, StepWindowsStepCoarselyAndChangeTheLandingLittle) {
-  // The drone-ship mission steps at 0.04 s from 0 s to 150 s (ascent), at 0.1 s from 200 s to
-  // 395 s (coast) and at 0.04 s from 395 s to 500 s (entry burn and aerodynamic descent)
-  // (run.step_windows):
+  // The drone-ship mission steps at 0.1 s from 0 s to 155 s (ascent), at 0.1 s from 162 s to
+  // 200 s (flip) and 0.2 s from 200 s to 395 s (coast), and at 0.04 s from 395 s to 522 s (entry
+  // burn, aerodynamic descent, the landing burn's first seconds) (run.step_windows):
   // 4 derivative evaluations saved per fine step skipped, and the flight lands as before.
   const MissionConfig windowed = load_mission(source("data/missions/asds.toml"));
-  ASSERT_EQ(windowed.run.step_windows.size(), 3u);
+  ASSERT_EQ(windowed.run.step_windows.size(), 4u);
   MissionConfig fine = windowed;
   fine.run.step_windows.clear();
   MissionBatch a(windowed, {LaneInputs{}}), b(fine, {LaneInputs{}});
@@ -303,7 +303,8 @@ TEST(Mission, GyroSamplesFollowTheRateWithinAStepSoAStepChangeDuringTheFlipLeave
   // filter then no longer accepts the GNSS fixes); interpolated over the step, nothing is left
   // but the IMU's own errors (a navigation-grade gyro: ~0.003 deg over the coast).
   MissionConfig m = load_mission(source("data/missions/asds.toml"));
-  ASSERT_EQ(m.run.step_windows.size(), 3u);
+  ASSERT_EQ(m.run.step_windows.size(), 4u);
+  ASSERT_EQ(m.run.step_windows[1].step_s, 0.1);
   m.run.step_windows[1].from_s = 176.0;
   MissionOptions options;
   options.record_trajectory = {true};
@@ -358,7 +359,7 @@ TEST(Mission, TheFilterHoldsTheAscentVelocityOnCoarseStepsWithoutGatingAFix) {
 TEST(Mission, TheFilterTakesOneFixASecondBeforeTheEntryBurnAndEveryFixFromIt) {
   // The drone-ship mission's filter takes the 10 Hz receiver's fixes at 1 Hz until the entry burn
   // starts (navigation.gnss_rate_before_entry_hz), all of them from then on; flown without the
-  // setting, it takes all of them throughout. Counts within a few fixes (the latency and the
+  // setting, it takes all of them throughout (all that the steps sample). Counts within a few fixes (the latency and the
   // phase change fall between epochs); the flight lands either way.
   MissionConfig sparse = load_mission(source("data/missions/asds.toml"));
   ASSERT_EQ(sparse.navigation.gnss_rate_before_entry_hz, 1.0);
@@ -377,7 +378,13 @@ TEST(Mission, TheFilterTakesOneFixASecondBeforeTheEntryBurnAndEveryFixFromIt) {
   ASSERT_TRUE(std::isfinite(t_entry) && std::isfinite(t_end_a) && std::isfinite(t_end_b));
   const double expected_a = t_entry * 1.0 + (t_end_a - t_entry) * 10.0;
   EXPECT_NEAR(static_cast<double>(a.gnss_fixes_processed(0)), expected_a, 3.0);
-  EXPECT_NEAR(static_cast<double>(b.gnss_fixes_processed(0)), t_end_b * 10.0, 3.0);
+  // Every fix the flight samples: a step longer than the receiver's 0.1 s (the coast's 0.2 s)
+  // sees one epoch per step (GnssReceiver::observe).
+  double unsampled = 0.0;
+  for (const StepWindow& w : every.run.step_windows)
+    if (w.step_s > 0.1 + 1e-9) unsampled += (w.until_s - w.from_s) * (10.0 - 1.0 / w.step_s);
+  EXPECT_GT(unsampled, 0.0);
+  EXPECT_NEAR(static_cast<double>(b.gnss_fixes_processed(0)), t_end_b * 10.0 - unsampled, 3.0);
 }
 
 TEST(Mission, NominalDroneShipFlightRunsEveryPhaseInOrderToTouchdown) {

@@ -240,7 +240,7 @@ struct MissionRunConfig {
   /// whose dynamics are slow (the ascent after the pitch-over, the coast between the flip and the
   /// entry burn, the aerodynamic descent); a lane whose phase changes inside a window still flies,
   /// at the coarser rate. Each step_s is a whole multiple of the fine step and a multiple or a
-  /// divisor of the GNC period, at most 0.1 s (the navigation filter's largest step); windows are
+  /// divisor of the GNC period, at most 0.2 s (the navigation filter's largest step); windows are
   /// in increasing time and do not overlap. Empty: the fine step throughout.
   std::vector<StepWindow> step_windows;
 };
