@@ -284,7 +284,7 @@ TEST(Mission, StepWindowsStepCoarselyAndChangeTheLandingLittle) {
   EXPECT_LT(std::hypot(a.record(0).touchdown_north_m - b.record(0).touchdown_north_m,
                        a.record(0).touchdown_east_m - b.record(0).touchdown_east_m),
             1.0);
-  // Event times: the GNC runs at 25 and 10 Hz in the windows; the landing burn lights where the
+  // Event times: the GNC runs at 25, 10 and 5 Hz in the windows; the landing burn lights where the
   // predictor finds its point on the slightly different descent (0.22 s later today).
   const std::pair<MissionEvent, double> events[] = {
       {MissionEvent::meco, 0.2}, {MissionEvent::entry_burn_start, 0.2}, {MissionEvent::landing_burn_start, 0.5}};
