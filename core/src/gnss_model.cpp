@@ -144,6 +144,7 @@ void GnssReceiver::observe(double t_s, const Vec3& p_EBcm_E_m, const Vec3& v_EBc
   }
   GnssFix& fix = queue_[static_cast<std::size_t>((head_ + size_) % kGnssMaxPendingFixes)];
   ++size_;
+  fix.epoch = k;
   fix.t_valid_s = t_s;
   fix.t_delivery_s = t_s + config_.latency_s;
   fix.p_EBcm_E_m = p_EBcm_E_m + R_EN_at_fix * (e_white_N_m + gm_N_m);

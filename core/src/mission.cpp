@@ -708,7 +708,8 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
   nav->propagate(nav_samples.data(), nav_active.data(), h);
   int most_fixes = 0;
   const double sparse_hz = m.navigation.gnss_rate_before_entry_hz;
-  const long sparse_every = sparse_hz > 0.0 ? std::lround(m.navigation.gnss.rate_hz / sparse_hz) : 1;
+  const std::uint64_t sparse_every =
+      sparse_hz > 0.0 ? static_cast<std::uint64_t>(std::llround(m.navigation.gnss.rate_hz / sparse_hz)) : 1;
   for (int i = 0; i < n; ++i) {
     const std::size_t ui = static_cast<std::size_t>(i);
     nav_fix_count[ui] = 0;
@@ -720,10 +721,8 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
     // Before the entry burn the filter may take one fix in `sparse_every` (by epoch, so the same
     // fixes whatever the step): navigation.gnss_rate_before_entry_hz.
     const bool sparse = sparse_every > 1 && phase[ui] < MissionPhase::entry_burn;
-    while (count < kGnssMaxPendingFixes && gnss[ui]->poll(t, nav_fixes[ui][static_cast<std::size_t>(count)])) {
-      const long epoch = std::lround(nav_fixes[ui][static_cast<std::size_t>(count)].t_valid_s * m.navigation.gnss.rate_hz);
-      if (!sparse || epoch % sparse_every == 0) ++count;
-    }
+    while (count < kGnssMaxPendingFixes && gnss[ui]->poll(t, nav_fixes[ui][static_cast<std::size_t>(count)]))
+      if (!sparse || nav_fixes[ui][static_cast<std::size_t>(count)].epoch % sparse_every == 0) ++count;
     most_fixes = std::max(most_fixes, count);
   }
   for (int k = 0; k < most_fixes; ++k) {

@@ -83,6 +83,8 @@ TEST(GnssReceiver, AStepLongerThanTheEpochIntervalTakesTheLatestEpochWithItsOwnN
     EXPECT_FALSE(coarse.poll(t, fix)) << "one fix per step";
     const GnssFix& same = by_epoch[static_cast<std::size_t>(3 * k)];
     EXPECT_NEAR(fix.t_valid_s, same.t_valid_s, 1e-12);
+    EXPECT_EQ(fix.epoch, same.epoch);
+    EXPECT_EQ(fix.epoch, static_cast<std::uint64_t>(3 * k));
     EXPECT_EQ(fix.p_EBcm_E_m, same.p_EBcm_E_m) << t;
     EXPECT_EQ(fix.v_EBcm_E_mps, same.v_EBcm_E_mps) << t;
     ++n;

@@ -359,8 +359,8 @@ TEST(Mission, TheFilterHoldsTheAscentVelocityOnCoarseStepsWithoutGatingAFix) {
 TEST(Mission, TheFilterTakesOneFixASecondBeforeTheEntryBurnAndEveryFixFromIt) {
   // The drone-ship mission's filter takes the 10 Hz receiver's fixes at 1 Hz until the entry burn
   // starts (navigation.gnss_rate_before_entry_hz), all of them from then on; flown without the
-  // setting, it takes all of them throughout (all that the steps sample). Counts within a few fixes (the latency and the
-  // phase change fall between epochs); the flight lands either way.
+  // setting, it takes all of them throughout (all that the steps sample). Counts within a few
+  // fixes (the latency and the phase change fall between epochs); the flight lands either way.
   MissionConfig sparse = load_mission(source("data/missions/asds.toml"));
   ASSERT_EQ(sparse.navigation.gnss_rate_before_entry_hz, 1.0);
   ASSERT_EQ(sparse.navigation.gnss.rate_hz, 10.0);

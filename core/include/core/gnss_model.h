@@ -73,6 +73,7 @@ void validate_gnss_config(const GnssConfig& config, const std::string& where);
 
 /// One GNSS fix.
 struct GnssFix {
+  std::uint64_t epoch = 0;                 ///< epoch index k (epoch time k / rate_hz, at or before t_valid_s)
   double t_valid_s = 0.0;                  ///< [s] time the measurement describes
   double t_delivery_s = 0.0;               ///< [s] time it becomes available (t_valid_s + latency)
   Vec3 p_EBcm_E_m = Vec3::Zero();          ///< [m] measured position of Bcm, ECEF
