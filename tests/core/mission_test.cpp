@@ -33,17 +33,22 @@ const std::vector<double>& column_named(const TrajectoryRecorder& tr, const std:
   return tr.column(static_cast<std::size_t>(it - c.begin()));
 }
 
+/// One lane of `mission` with inputs `lane`, flown with its trajectory recorded.
+std::unique_ptr<MissionBatch> fly_recorded(const MissionConfig& mission, const LaneInputs& lane = LaneInputs{}) {
+  MissionOptions options;
+  options.record_trajectory = {true};
+  auto batch = std::make_unique<MissionBatch>(mission, std::vector<LaneInputs>{lane}, options);
+  batch->run();
+  return batch;
+}
+
 /// One lane of `mission` flown in a steady wind (NED components in m/s, the same at every
 /// altitude), its trajectory recorded.
 std::unique_ptr<MissionBatch> fly_in_steady_wind(const MissionConfig& mission, const Eigen::Vector3d& wind_N_mps) {
   LaneInputs windy;
   windy.has_wind = true;
   windy.wind = WindProfile::steady(wind_N_mps);
-  MissionOptions options;
-  options.record_trajectory = {true};
-  auto batch = std::make_unique<MissionBatch>(mission, std::vector<LaneInputs>{windy}, options);
-  batch->run();
-  return batch;
+  return fly_recorded(mission, windy);
 }
 
 /// Index of the first trajectory sample in phase `ph` (the sample count if there is none).
@@ -135,7 +140,8 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
                            "[navigation]\ngnss_gate_reset_fixes = 2.5\ngnss_rate_before_entry_hz = 3.0\n[control]\nbraking_fraction = 1.5\n"
                            "[run]\n[[run.step_windows]]\nfrom_s = 200.0\nuntil_s = 100.0\nstep_s = 0.03\n"
                            "[[run.step_windows]]\nfrom_s = 50.0\nuntil_s = 300.0\nstep_s = 0.04\n"
-                           "[[run.step_windows]]\nfrom_s = 400.0\n[[failures]]\nengine = 3\n";
+                           "[[run.step_windows]]\nfrom_s = 400.0\n[[run.step_windows]]\nfrom_s = 500.0\nuntil_s = 600.0\nstep_s = 0.3\n"
+                           "[[failures]]\nengine = 3\n";
   try {
     (void)parse_mission(text, "bad.toml", source("data/missions"));
     FAIL() << "expected InputError";
@@ -187,6 +193,9 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
     EXPECT_NE(what.find("run.step_windows[1].from_s"), std::string::npos) << what;
     EXPECT_NE(what.find("not overlapping"), std::string::npos) << what;
     EXPECT_NE(what.find("run.step_windows[2].until_s: missing required key"), std::string::npos) << what;
+    // Session 15: a window's step is at most 0.2 s (the navigation filter's largest step).
+    EXPECT_NE(what.find("run.step_windows[3].step_s"), std::string::npos) << what;
+    EXPECT_NE(what.find("in (0, 0.2] s"), std::string::npos) << what;
   }
 }
 
@@ -306,10 +315,8 @@ TEST(Mission, GyroSamplesFollowTheRateWithinAStepSoAStepChangeDuringTheFlipLeave
   ASSERT_EQ(m.run.step_windows.size(), 4u);
   ASSERT_EQ(m.run.step_windows[1].step_s, 0.1);
   m.run.step_windows[1].from_s = 176.0;
-  MissionOptions options;
-  options.record_trajectory = {true};
-  MissionBatch batch(m, {LaneInputs{}}, options);
-  batch.run();
+  const std::unique_ptr<MissionBatch> flown = fly_recorded(m);
+  const MissionBatch& batch = *flown;
   const MissionRecord& r = batch.record(0);
   ASSERT_LT(event_time(r, MissionEvent::flip_start), 176.0);
   ASSERT_GT(event_time(r, MissionEvent::flip_end), 176.0);
@@ -341,10 +348,8 @@ TEST(Mission, TheFilterHoldsTheAscentVelocityOnCoarseStepsWithoutGatingAFix) {
   ASSERT_FALSE(m.run.step_windows.empty());
   ASSERT_EQ(m.run.step_windows.front().step_s, 0.1);
   m.limits.max_time_s = m.run.step_windows.front().until_s;
-  MissionOptions options;
-  options.record_trajectory = {true};
-  MissionBatch batch(m, {LaneInputs{}}, options);
-  batch.run();
+  const std::unique_ptr<MissionBatch> flown = fly_recorded(m);
+  const MissionBatch& batch = *flown;
   const TrajectoryRecorder& tr = *batch.trajectory(0);
   const std::vector<double>& t = column_named(tr, "t_s");
   const std::vector<double>& err = column_named(tr, "nav_vel_err_mps");
@@ -449,10 +454,8 @@ TEST(Mission, TheFlipStopsWithoutOvershootAndTheCoastHoldsOnLittleNitrogen) {
   // Session 12's law overshot the flip's end by 13 deg, spent 50 kg in the coast chattering at
   // the deadband's edge and landed with 97 kg of the 400 kg; now 190 kg are left.
   const MissionConfig m = load_mission(source("data/missions/asds.toml"));
-  MissionOptions options;
-  options.record_trajectory = {true};
-  MissionBatch batch(m, {LaneInputs{}}, options);
-  batch.run();
+  const std::unique_ptr<MissionBatch> flown = fly_recorded(m);
+  const MissionBatch& batch = *flown;
   const TrajectoryRecorder& tr = *batch.trajectory(0);
   const std::vector<double>& phase = column_named(tr, "phase");
   const std::vector<double>& error = column_named(tr, "att_err_deg");
@@ -673,10 +676,8 @@ TEST(Mission, ReturnToLaunchSiteBoostsBackAndLandsOnTheLandingZone) {
 TEST(Mission, OuterEngineFailedAt60sStillLands) {
   MissionConfig m = load_mission(source("data/missions/asds.toml"));
   m.failures.push_back({3, 60.0});
-  MissionOptions options;
-  options.record_trajectory = {true};
-  MissionBatch batch(m, {LaneInputs{}}, options);
-  batch.run();
+  const std::unique_ptr<MissionBatch> flown = fly_recorded(m);
+  const MissionBatch& batch = *flown;
   const MissionRecord& r = batch.record(0);
   EXPECT_NEAR(event_time(r, MissionEvent::engine_failure), 60.0, 0.05);
   // The entry burn ends on its propellant reserve, and the cut comes the tail-off's propellant
@@ -709,10 +710,8 @@ TEST(Mission, AnEntryBurnEngineFailureHandsTheBurnToTheNextOppositePair) {
   MissionConfig m = load_mission(source("data/missions/asds.toml"));
   ASSERT_EQ(m.entry_burn.engines, (std::vector<int>{0, 1, 5}));
   m.failures.push_back({1, 100.0});
-  MissionOptions options;
-  options.record_trajectory = {true};
-  MissionBatch batch(m, {LaneInputs{}}, options);
-  batch.run();
+  const std::unique_ptr<MissionBatch> flown = fly_recorded(m);
+  const MissionBatch& batch = *flown;
   const MissionRecord& r = batch.record(0);
   bool noted = false;
   for (const std::string& note : r.event_notes) noted = noted || note.find("entry burn on engines 1 3 7") != std::string::npos;
