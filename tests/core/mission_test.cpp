@@ -269,11 +269,12 @@ TEST(Mission, ThePredictorStepBarelyMovesTheNominalFlight) {
 
 TEST(Mission, StepWindowsStepCoarselyAndChangeTheLandingLittle) {
   // The drone-ship mission steps at 0.1 s from 0 s to 155 s (ascent), at 0.1 s from 162 s to
-  // 200 s (flip) and 0.2 s from 200 s to 395 s (coast), and at 0.04 s from 395 s to 522 s (entry
-  // burn, aerodynamic descent, the landing burn's first seconds) (run.step_windows):
-  // 4 derivative evaluations saved per fine step skipped, and the flight lands as before.
+  // 200 s (flip) and 0.2 s from 200 s to 395 s (coast), at 0.04 s from 395 s to 460 s (entry
+  // burn), at 0.1 s from 460 s to 504 s (aerodynamic descent) and at 0.04 s from 504 s to 522 s
+  // (the landing burn's first seconds) (run.step_windows): 4 derivative evaluations saved per
+  // fine step skipped, and the flight lands as before.
   const MissionConfig windowed = load_mission(source("data/missions/asds.toml"));
-  ASSERT_EQ(windowed.run.step_windows.size(), 4u);
+  ASSERT_EQ(windowed.run.step_windows.size(), 6u);
   MissionConfig fine = windowed;
   fine.run.step_windows.clear();
   MissionBatch a(windowed, {LaneInputs{}}), b(fine, {LaneInputs{}});
@@ -312,7 +313,7 @@ TEST(Mission, GyroSamplesFollowTheRateWithinAStepSoAStepChangeDuringTheFlipLeave
   // filter then no longer accepts the GNSS fixes); interpolated over the step, nothing is left
   // but the IMU's own errors (a navigation-grade gyro: ~0.003 deg over the coast).
   MissionConfig m = load_mission(source("data/missions/asds.toml"));
-  ASSERT_EQ(m.run.step_windows.size(), 4u);
+  ASSERT_EQ(m.run.step_windows.size(), 6u);
   ASSERT_EQ(m.run.step_windows[1].step_s, 0.1);
   m.run.step_windows[1].from_s = 176.0;
   const std::unique_ptr<MissionBatch> flown = fly_recorded(m);
