@@ -643,7 +643,7 @@ void MissionBatch::Impl::compute_loads(double h) {
   }
   std::fill(loads.mass_flow_out_kgps, loads.mass_flow_out_kgps + np, 0.0);
   const CgArrays cg{dyn->cg_B_m(0), dyn->cg_B_m(1), dyn->cg_B_m(2)};
-  engines->add_loads(cg, loads);
+  engines->add_loads(cg, loads, h);
   rcs->step(h, cg, loads);
   if (fins) {
     fins->add_loads({dyn->air_velocity_B_mps(0), dyn->air_velocity_B_mps(1), dyn->air_velocity_B_mps(2)},
@@ -1452,6 +1452,16 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       const bool lit = std::find(on.begin(), on.end(), e) != on.end() && !out_of_propellant[ui];
       engines->ignition_command(e)[i] = lit ? 1.0 : 0.0;
       engines->throttle_command(e)[i] = throttle;
+      engines->shutdown_after_s(e)[i] = 0.0;
+    }
+  };
+  // Cuts the lit engines at mission time t_cut inside the coming GNC period (EngineCluster::
+  // shutdown_after_s): a burn that ends on a planned time or on a predicted crossing does not wait
+  // for the next step, which at 0.1 s steps and 4 g is up to 4 m/s of velocity.
+  auto cut_engines_at = [&](double t_cut) {
+    for (int e = 0; e < n_engines; ++e) {
+      if (t_cut > t) engines->shutdown_after_s(e)[i] = t_cut - t;
+      else engines->ignition_command(e)[i] = 0.0;
     }
   };
   static const std::vector<int> kNone;
@@ -1603,15 +1613,23 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
           meco_next_predict_t[ui] = t + std::clamp(0.25 * to_cross, 0.5, 4.0);
         }
       }
-      if (ph != MissionPhase::prelaunch && (range_cutoff || propellant_kg <= asc.meco_propellant_kg ||
-                                            t >= asc.meco_time_max_s || out_of_propellant[ui])) {
-        if (range_cutoff) rec[ui].event_notes.push_back("t = " + std::to_string(t) + " s: range cutoff (predicted impact at the target)");
+      // The planned cut-off time falls inside the coming GNC period: the engines are cut there.
+      const bool range_cutoff_in_period = !range_cutoff && asc.meco_on_predicted_impact &&
+                                          ph == MissionPhase::gravity_turn && std::isfinite(meco_planned_t[ui]) &&
+                                          meco_planned_t[ui] < t + h_gnc - 1e-9;
+      const bool other_cutoff = propellant_kg <= asc.meco_propellant_kg || t >= asc.meco_time_max_s || out_of_propellant[ui];
+      if (ph != MissionPhase::prelaunch && (range_cutoff || range_cutoff_in_period || other_cutoff)) {
+        const double t_cut = range_cutoff_in_period && !other_cutoff ? meco_planned_t[ui] : t;
+        if (range_cutoff || range_cutoff_in_period)
+          rec[ui].event_notes.push_back("t = " + std::to_string(t_cut) + " s: range cutoff (predicted impact at the target)");
         last_predict_t[ui] = -1e9;
-        set_engines(kNone, veh.engines.engine.throttle_min);
+        if (t_cut > t) cut_engines_at(t_cut);
+        else set_engines(kNone, veh.engines.engine.throttle_min);
         std::ostringstream s;
         s << "propellant " << propellant_kg << " kg, speed " << speed << " m/s, altitude " << alt << " m";
-        event(i, MissionEvent::meco, t, s.str());
+        event(i, MissionEvent::meco, t_cut, s.str());
         enter(MissionPhase::meco_coast);
+        t_phase[ui] = t_cut;
       }
       break;
     }
@@ -1738,28 +1756,38 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       // Thrust opposite to the velocity, tilted so that the burn moves the impact point toward the target.
       d_E = unit_or(-v_hat + steer, -v_hat);
       // End speed reached after the tail-off: the run level decays with the shutdown time constant
-      // tau, so the burn goes on giving (thrust/mass) x tau of velocity change after the cut, plus
-      // half a GNC period on average for the cut to land on the GNC grid (12 m/s for three engines:
-      // at this speed ~150 m at the ground that the descent's fins cannot take back).
+      // tau, so the burn goes on giving (thrust/mass) x tau of velocity change after the cut (12 m/s
+      // for three engines: at this speed ~150 m at the ground that the descent's fins cannot take
+      // back). The cut is placed inside the coming GNC period where the speed, falling at its
+      // present rate (the sensed specific force and gravity along the velocity), reaches the end
+      // speed plus that tail-off; cut on the GNC grid it came half a period late on average
+      // (3 m/s at 0.08 s steps).
       double entry_accel = 0, entry_flow_kgps = 0;
       for (int e : entry_engines[ui]) {
         entry_accel += engines->thrust_n(e, i, pres_pa) / mass_kg;
         entry_flow_kgps += engines->mass_flow_kgps(e)[i];
       }
-      const double tail_off_s = veh.engines.engine.shutdown_time_constant_s + 0.5 * h_gnc;
-      const double tail_off_mps = entry_accel * tail_off_s;
+      const double tau_off_s = veh.engines.engine.shutdown_time_constant_s;
+      const double excess_mps = speed - entry_accel * tau_off_s - m.entry_burn.end_speed_mps;
+      const double speed_rate = v_hat.dot(R_EB * est.f_B_mps2 + gravitation_E(dyn->model().gravity, p));
+      const bool speed_cut_in_period = excess_mps >= 0.0 && speed_rate < 0.0 && excess_mps < -speed_rate * h_gnc;
       // The propellant reserve is met the same way: the cut comes the tail-off's propellant early, so
-      // that the burn with its tail-off ends at the reserve, where the impact predictor ends it. Cut
-      // at the reserve, the tail-off's 12 m/s more braking put the engine-out runs' landing points
-      // 600-800 m short (seed 101, runs 211 and 1583, session 7).
-      if (speed - tail_off_mps < m.entry_burn.end_speed_mps || t_in_phase > m.entry_burn.max_duration_s ||
-          propellant_kg - entry_flow_kgps * tail_off_s <= m.entry_burn.min_propellant_kg) {
-        set_engines(kNone, veh.engines.engine.throttle_min);
+      // that the burn with its tail-off ends at the reserve, where the impact predictor ends it
+      // (plus half a GNC period: this cut stays on the grid). Cut at the reserve, the tail-off's
+      // 12 m/s more braking put the engine-out runs' landing points 600-800 m short (seed 101, runs
+      // 211 and 1583, session 7).
+      const bool other_end = excess_mps < 0.0 || t_in_phase > m.entry_burn.max_duration_s ||
+                             propellant_kg - entry_flow_kgps * (tau_off_s + 0.5 * h_gnc) <= m.entry_burn.min_propellant_kg;
+      if (other_end || speed_cut_in_period) {
+        const double t_cut = other_end ? t : t + excess_mps / -speed_rate;
+        if (t_cut > t) cut_engines_at(t_cut);
+        else set_engines(kNone, veh.engines.engine.throttle_min);
         std::ostringstream s;
         s << "speed " << speed << " m/s, propellant " << propellant_kg << " kg, predicted miss " << miss.norm() << " m";
-        event(i, MissionEvent::entry_burn_end, t, s.str());
+        event(i, MissionEvent::entry_burn_end, t_cut, s.str());
         last_predict_t[ui] = -1e9;
         enter(MissionPhase::aero_descent);
+        t_phase[ui] = t_cut;
       }
       break;
     }

@@ -118,10 +118,12 @@ double EngineCluster::full_thrust_n(int e, int lane, double p_ambient_pa) const 
          c.exit_area_m2 * (c.exit_pressure_pa * pe_factor - p_ambient_pa);
 }
 
-void EngineCluster::add_loads(const CgArrays& cg, const BodyLoadsView& out) {
+void EngineCluster::add_loads(const CgArrays& cg, const BodyLoadsView& out, double dt_s) {
   const int n = out.n;
   TOUCHDOWN_CHECK(n <= n_padded(), n, n_padded());
+  TOUCHDOWN_CHECK(dt_s >= 0.0, dt_s);
   const EngineConfig& c = config_.engine;
+  const bool step_mean = dt_s > 0.0;
   const double flow_full = c.mass_flow_max_kgps;
   const double jet_full = c.mass_flow_max_kgps * c.exhaust_velocity_mps;  // mdot v_e at 100 %
   const double ae = c.exit_area_m2;
@@ -152,27 +154,59 @@ void EngineCluster::add_loads(const CgArrays& cg, const BodyLoadsView& out) {
 
   std::fill(total, total + n, 0.0);
   for (int e = 0; e < n_engines_; ++e) {
-    // Direction of the thrust: actuator position plus the lane's fixed misalignment (bias).
+    // An engine that runs in no lane and is lit in none (most engines after MECO) adds nothing.
+    {
+      const double* run = col(kRunLevel, e);
+      const double* on = col(kCmdOn, e);
+      bool idle = true;
+      for (int i = 0; i < n && idle; ++i) idle = run[i] == 0.0 && !(step_mean && on[i] > 0.5);
+      if (idle) {
+        std::fill(col(kMassFlow, e), col(kMassFlow, e) + n, 0.0);
+        std::fill(col(kThrustVac, e), col(kThrustVac, e) + n, 0.0);
+        std::fill(col(kPressureArea, e), col(kPressureArea, e) + n, 0.0);
+        continue;
+      }
+    }
+    // The actuator positions the loads are held at: the step means under the held commands (the
+    // gimbal means before the misalignment is added), or the present states.
     double* __restrict th = scratch_.col(kPitchEff);
     double* __restrict ps = scratch_.col(kYawEff);
+    const double* thr_src = col(kThrottle, e);
+    const double* run_src = col(kRunLevel, e);
+    if (step_mean) {
+      const double gmax = c.gimbal_max_rad;
+      const double* gimbal_scale = lane_.col(kGimbalTauScale);
+      lag_mean_lanes(col(kPitch, e), col(kCmdPitch, e), col(kGimbalBiasPitch, e), -gmax, gmax,
+                     c.gimbal_time_constant_s, gimbal_scale, c.gimbal_rate_max_radps, dt_s, n, th);
+      lag_mean_lanes(col(kYaw, e), col(kCmdYaw, e), col(kGimbalBiasYaw, e), -gmax, gmax, c.gimbal_time_constant_s,
+                     gimbal_scale, c.gimbal_rate_max_radps, dt_s, n, ps);
+      lag_mean_lanes(col(kThrottle, e), col(kCmdThrottle, e), nullptr, c.throttle_min, c.throttle_max,
+                     c.throttle_time_constant_s, lane_.col(kThrottleTauScale), c.throttle_rate_max_ps, dt_s, n,
+                     scratch_.col(kMeanThrottle));
+      run_level_mean_lanes(e, dt_s, n, scratch_.col(kMeanRun));
+      thr_src = scratch_.col(kMeanThrottle);
+      run_src = scratch_.col(kMeanRun);
+    } else {
+      std::copy(col(kPitch, e), col(kPitch, e) + n, th);
+      std::copy(col(kYaw, e), col(kYaw, e) + n, ps);
+    }
+    // Direction of the thrust: actuator position plus the lane's fixed misalignment (bias).
     {
-      const double* __restrict th_act = col(kPitch, e);
-      const double* __restrict ps_act = col(kYaw, e);
       const double* __restrict th_bias = col(kBiasPitch, e);
       const double* __restrict ps_bias = col(kBiasYaw, e);
       // simd_math::sincos is inline arithmetic, so this loop vectorises (glibc's sin/cos and
       // Eigen 3.4's ArrayXd::sin/cos, which calls them for double, are scalar: see simd_math.h).
 #pragma omp simd
       for (int i = 0; i < n; ++i) {
-        th[i] = th_act[i] + th_bias[i];
-        ps[i] = ps_act[i] + ps_bias[i];
+        th[i] += th_bias[i];
+        ps[i] += ps_bias[i];
         simd_math::sincos(th[i], sth[i], cth[i]);
         simd_math::sincos(ps[i], sps[i], cps[i]);
       }
     }
 
-    const double* __restrict thr = col(kThrottle, e);
-    const double* __restrict run = col(kRunLevel, e);
+    const double* __restrict thr = thr_src;
+    const double* __restrict run = run_src;
     const double* __restrict failed = col(kFailed, e);
     const double* __restrict flow_scale = col(kFlowScale, e);
     const double* __restrict ve_scale = col(kVeScale, e);
@@ -242,6 +276,78 @@ void EngineCluster::lag_step_lanes(double* y, const double* command, const doubl
   for (int i = 0; i < n; ++i) yy[i] = u[i] - ramp_e[i] * decay[i];
 }
 
+void EngineCluster::lag_mean_lanes(const double* y, const double* command, const double* bias, double lo, double hi,
+                                   double tau_s, const double* tau_scale, double rate_max, double dt_s, int n,
+                                   double* mean) {
+  // The solution lag_step_lanes advances: a ramp at the rate limit for t_lin, y(t) = y0 +- r t,
+  // then u - e1 exp(-(t - t_lin) / tau) with e1 the error left after the ramp. Its integral over
+  // [0, dt]: t_lin (y0 +- r t_lin / 2) + (dt - t_lin) u - e1 tau (1 - exp(-(dt - t_lin) / tau)).
+  TOUCHDOWN_CHECK(dt_s > 0.0, dt_s);
+  const double* __restrict yy = y;
+  const double* __restrict cmd = command;
+  const double* __restrict b = bias != nullptr ? bias : scratch_.col(kZero);
+  const double* __restrict scale = tau_scale;
+  double* __restrict u = scratch_.col(kLagTarget);
+  double* __restrict ramp_e = scratch_.col(kLagError);
+  double* __restrict decay = scratch_.col(kLagDecay);
+  double* __restrict t_lin_s = scratch_.col(kLagTLin);
+  double* __restrict out = mean;
+#pragma omp simd
+  for (int i = 0; i < n; ++i) {
+    const double tau = tau_s * scale[i];
+    u[i] = std::min(std::max(cmd[i] + b[i], lo), hi);
+    const double e = u[i] - yy[i];
+    const double t_sat = std::max(0.0, (std::fabs(e) - rate_max * tau) / rate_max);
+    const double t_lin = std::min(t_sat, dt_s);
+    t_lin_s[i] = t_lin;
+    ramp_e[i] = e - std::copysign(rate_max * t_lin, e);
+    decay[i] = -(dt_s - t_lin) / tau;
+  }
+  Eigen::Map<Eigen::ArrayXd>(decay, n) = Eigen::Map<const Eigen::ArrayXd>(decay, n).exp();
+  const double inv_dt = 1.0 / dt_s;
+#pragma omp simd
+  for (int i = 0; i < n; ++i) {
+    const double tau = tau_s * scale[i];
+    const double t_lin = t_lin_s[i];
+    const double e0 = u[i] - yy[i];
+    const double ramp = t_lin * (yy[i] + std::copysign(0.5 * rate_max * t_lin, e0));
+    const double lag = (dt_s - t_lin) * u[i] - ramp_e[i] * tau * (1.0 - decay[i]);
+    out[i] = (ramp + lag) * inv_dt;
+  }
+}
+
+void EngineCluster::run_level_mean_lanes(int e, double dt_s, int n, double* mean) {
+  // First order toward the target T (1 on, 0 off): s(t) = T + (s0 - T) exp(-t / tau), whose mean
+  // over [0, dt] is T + (s0 - T) tau / dt (1 - exp(-dt / tau)).
+  TOUCHDOWN_CHECK(dt_s > 0.0, dt_s);
+  const EngineConfig& c = config_.engine;
+  const double tau_up = c.startup_time_constant_s, tau_down = c.shutdown_time_constant_s;
+  const double f_up = tau_up / dt_s * (1.0 - std::exp(-dt_s / tau_up));
+  const double f_down = tau_down / dt_s * (1.0 - std::exp(-dt_s / tau_down));
+  const double* __restrict on = col(kCmdOn, e);
+  const double* __restrict failed = col(kFailed, e);
+  const double* __restrict run = col(kRunLevel, e);
+  const double* __restrict cut = col(kCmdCutAfter, e);
+  double* __restrict out = mean;
+#pragma omp simd
+  for (int i = 0; i < n; ++i) {
+    const double alive = 1.0 - failed[i];
+    const double target = (on[i] > 0.5 ? 1.0 : 0.0) * alive;
+    const double f = target > run[i] ? f_up : f_down;
+    out[i] = (target + (run[i] - target) * f) * alive;
+  }
+  // A shut-down inside the step: toward 1 until t_c, then toward 0 (rare: one step per burn).
+  for (int i = 0; i < n; ++i) {
+    if (!(cut[i] > 0.0 && cut[i] <= dt_s && on[i] > 0.5 && failed[i] < 0.5)) continue;
+    const double t_c = cut[i], s0 = run[i];
+    const double tau_1 = 1.0 > s0 ? tau_up : tau_down;
+    const double d_1 = std::exp(-t_c / tau_1);
+    const double s_c = 1.0 + (s0 - 1.0) * d_1;
+    const double integral = t_c + (s0 - 1.0) * tau_1 * (1.0 - d_1) + s_c * tau_down * (1.0 - std::exp(-(dt_s - t_c) / tau_down));
+    out[i] = integral / dt_s;
+  }
+}
+
 void EngineCluster::advance(double dt_s) {
   TOUCHDOWN_CHECK(dt_s >= 0, dt_s);
   const EngineConfig& c = config_.engine;
@@ -252,25 +358,58 @@ void EngineCluster::advance(double dt_s) {
   const double* throttle_scale = lane_.col(kThrottleTauScale);
   const double* gimbal_scale = lane_.col(kGimbalTauScale);
   for (int e = 0; e < n_engines_; ++e) {
-    const double* __restrict on = col(kCmdOn, e);
-    const double* __restrict cmd_thr = col(kCmdThrottle, e);
-    const double* __restrict cmd_th = col(kCmdPitch, e);
-    const double* __restrict cmd_ps = col(kCmdYaw, e);
-    const double* __restrict failed = col(kFailed, e);
-    double* __restrict run = col(kRunLevel, e);
-    double* __restrict thr = col(kThrottle, e);
-    double* __restrict th = col(kPitch, e);
-    double* __restrict ps = col(kYaw, e);
-#pragma omp simd
+    // A shut-down scheduled inside this step: its run level at the step's end, from the start
+    // value (toward 1 until t_c, then toward 0), applied after the branch-free loop below.
+    double* cut = col(kCmdCutAfter, e);
+    double* cmd_on = col(kCmdOn, e);
+    double* end_run = scratch_.col(kMeanRun);
+    bool any_cut = false;
     for (int i = 0; i < n; ++i) {
-      const double alive = 1.0 - failed[i];
-      const double target = (on[i] > 0.5 ? 1.0 : 0.0) * alive;
-      const double decay = target > run[i] ? decay_up : decay_down;
-      const double next = (target + (run[i] - target) * decay) * alive;
-      // The tail-off ends: below 1e-9 of full thrust an engine commanded off is off (an exponential
-      // never reaches zero; subnormal thrust would slow every later step and the allocation).
-      run[i] = target == 0.0 && next < 1e-9 ? 0.0 : next;
+      if (!(cut[i] > 0.0)) continue;
+      any_cut = true;
+      if (cut[i] > dt_s) continue;
+      const double s0 = col(kRunLevel, e)[i], t_c = cut[i];
+      const double tau_1 = 1.0 > s0 ? c.startup_time_constant_s : c.shutdown_time_constant_s;
+      const double s_c = 1.0 + (s0 - 1.0) * std::exp(-t_c / tau_1);
+      end_run[i] = cmd_on[i] > 0.5 ? s_c * std::exp(-(dt_s - t_c) / c.shutdown_time_constant_s) : s0;
     }
+    {
+      const double* __restrict on = col(kCmdOn, e);
+      const double* __restrict failed = col(kFailed, e);
+      double* __restrict run = col(kRunLevel, e);
+#pragma omp simd
+      for (int i = 0; i < n; ++i) {
+        const double alive = 1.0 - failed[i];
+        const double target = (on[i] > 0.5 ? 1.0 : 0.0) * alive;
+        const double decay = target > run[i] ? decay_up : decay_down;
+        const double next = (target + (run[i] - target) * decay) * alive;
+        // The tail-off ends: below 1e-9 of full thrust an engine commanded off is off (an
+        // exponential never reaches zero; subnormal thrust would slow every later step and the
+        // allocation).
+        run[i] = target == 0.0 && next < 1e-9 ? 0.0 : next;
+      }
+    }
+    if (any_cut) {
+      double* run = col(kRunLevel, e);
+      const double* failed = col(kFailed, e);
+      for (int i = 0; i < n; ++i) {
+        if (!(cut[i] > 0.0)) continue;
+        if (cut[i] > dt_s) {
+          cut[i] -= dt_s;
+          continue;
+        }
+        // (A lane whose command was already off keeps the ordinary tail-off computed above.)
+        if (cmd_on[i] > 0.5) run[i] = end_run[i] * (1.0 - failed[i]);
+        cmd_on[i] = 0.0;
+        cut[i] = 0.0;
+      }
+    }
+    const double* cmd_thr = col(kCmdThrottle, e);
+    const double* cmd_th = col(kCmdPitch, e);
+    const double* cmd_ps = col(kCmdYaw, e);
+    double* thr = col(kThrottle, e);
+    double* th = col(kPitch, e);
+    double* ps = col(kYaw, e);
     lag_step_lanes(thr, cmd_thr, nullptr, tmin, tmax, c.throttle_time_constant_s, throttle_scale,
                    c.throttle_rate_max_ps, dt_s, n);
     lag_step_lanes(th, cmd_th, col(kGimbalBiasPitch, e), -gmax, gmax, c.gimbal_time_constant_s, gimbal_scale,

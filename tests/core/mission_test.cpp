@@ -268,13 +268,12 @@ TEST(Mission, ThePredictorStepBarelyMovesTheNominalFlight) {
 }
 
 TEST(Mission, StepWindowsStepCoarselyAndChangeTheLandingLittle) {
-  // The drone-ship mission steps at 0.1 s from 0 s to 155 s (ascent), at 0.1 s from 162 s to
-  // 200 s (flip) and 0.2 s from 200 s to 395 s (coast), at 0.04 s from 395 s to 460 s (entry
-  // burn), at 0.1 s from 460 s to 504 s (aerodynamic descent) and at 0.04 s from 504 s to 522 s
-  // (the landing burn's first seconds) (run.step_windows): 4 derivative evaluations saved per
-  // fine step skipped, and the flight lands as before.
+  // The drone-ship mission steps at 0.1 s from 0 s to 200 s (ascent, MECO, flip), 0.2 s from
+  // 200 s to 395 s (coast), 0.1 s from 395 s to 504 s (entry burn, aerodynamic descent) and
+  // 0.04 s from 504 s to 522 s (the landing burn's first seconds) (run.step_windows): 4 derivative
+  // evaluations saved per fine step skipped, and the flight lands as before.
   const MissionConfig windowed = load_mission(source("data/missions/asds.toml"));
-  ASSERT_EQ(windowed.run.step_windows.size(), 6u);
+  ASSERT_EQ(windowed.run.step_windows.size(), 4u);
   MissionConfig fine = windowed;
   fine.run.step_windows.clear();
   MissionBatch a(windowed, {LaneInputs{}}), b(fine, {LaneInputs{}});
@@ -294,10 +293,16 @@ TEST(Mission, StepWindowsStepCoarselyAndChangeTheLandingLittle) {
   EXPECT_LT(std::hypot(a.record(0).touchdown_north_m - b.record(0).touchdown_north_m,
                        a.record(0).touchdown_east_m - b.record(0).touchdown_east_m),
             1.0);
-  // Event times: the GNC runs at 25, 10 and 5 Hz in the windows; the landing burn lights where the
-  // predictor finds its point on the slightly different descent (0.22 s later today).
-  const std::pair<MissionEvent, double> events[] = {
-      {MissionEvent::meco, 0.2}, {MissionEvent::entry_burn_start, 0.2}, {MissionEvent::landing_burn_start, 0.5}};
+  // Event times: the GNC runs at 25, 10 and 5 Hz in the windows. MECO and the entry burn's end
+  // are cut inside a step (at the planned time and the predicted end-speed crossing), so MECO
+  // falls within a fine step of the fine flight's (0.003 s today; cut on the 0.1 s grid it came up
+  // to a step late); the entry burn lights on its window's 0.1 s grid (0.06 s earlier today), and
+  // the landing burn where the predictor finds its point on the slightly different descent (0.36 s
+  // later today).
+  const std::pair<MissionEvent, double> events[] = {{MissionEvent::meco, 0.02},
+                                                    {MissionEvent::entry_burn_start, 0.1},
+                                                    {MissionEvent::entry_burn_end, 0.1},
+                                                    {MissionEvent::landing_burn_start, 0.5}};
   for (const auto& [e, tol] : events) {
     const double t_a = a.record(0).event_t_s[static_cast<std::size_t>(e)];
     const double t_b = b.record(0).event_t_s[static_cast<std::size_t>(e)];
@@ -313,9 +318,12 @@ TEST(Mission, GyroSamplesFollowTheRateWithinAStepSoAStepChangeDuringTheFlipLeave
   // filter then no longer accepts the GNSS fixes); interpolated over the step, nothing is left
   // but the IMU's own errors (a navigation-grade gyro: ~0.003 deg over the coast).
   MissionConfig m = load_mission(source("data/missions/asds.toml"));
-  ASSERT_EQ(m.run.step_windows.size(), 6u);
-  ASSERT_EQ(m.run.step_windows[1].step_s, 0.1);
-  m.run.step_windows[1].from_s = 176.0;
+  ASSERT_EQ(m.run.step_windows.size(), 4u);
+  ASSERT_EQ(m.run.step_windows[0].step_s, 0.1);
+  ASSERT_EQ(m.run.step_windows[0].until_s, 200.0);
+  // The ascent's window ends before MECO; the flip's opens at 176 s.
+  m.run.step_windows[0].until_s = 155.0;
+  m.run.step_windows.insert(m.run.step_windows.begin() + 1, StepWindow{176.0, 200.0, 0.1});
   const std::unique_ptr<MissionBatch> flown = fly_recorded(m);
   const MissionBatch& batch = *flown;
   const MissionRecord& r = batch.record(0);

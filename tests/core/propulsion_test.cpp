@@ -194,6 +194,119 @@ TEST(EngineCluster, StartUpAndShutDownTransientsFollowTheirTimeConstants) {
   }
 }
 
+// Impulse of engine 0 over `t_end_s` [N s] from loads held over steps of `dt_s` (add_loads with the
+// step: the step means), or held at the start-of-step state (`hold_start`), then advance. A shut-down
+// is scheduled at `cut_s` (> 0) into the flight, on the step grid or inside a step.
+double impulse_of(EngineCluster& engines, double t_end_s, double dt_s, double cut_s, bool hold_start = false) {
+  BodyLoads loads(1);
+  const Cg cg(engines.n_padded(), 20.0);
+  double impulse = 0.0;
+  const int steps = static_cast<int>(std::lround(t_end_s / dt_s));
+  for (int k = 0; k < steps; ++k) {
+    const double t = k * dt_s;
+    if (cut_s >= t && cut_s < t + dt_s) {
+      if (cut_s - t > 1e-12) engines.shutdown_after_s(0)[0] = cut_s - t;
+      else engines.ignition_command(0)[0] = 0.0;
+    }
+    loads.zero();
+    engines.add_loads(cg.arrays(), loads.view(), hold_start ? 0.0 : dt_s);
+    impulse += loads.view().force_B_n[0][0] * dt_s;
+    engines.advance(dt_s);
+  }
+  return impulse;
+}
+
+TEST(EngineCluster, StepMeanLoadsGiveTheExactTailOffImpulseOnAnyStep) {
+  // Full thrust, cut at t = 0.5 s: the impulse to 4 s is F (0.5 + tau (1 - exp(-3.5 / tau))) with
+  // tau the shut-down time constant (0.2 s), whatever the step. Held at the start-of-step run level
+  // instead, the tail-off is a left Riemann sum of the exponential, tau_eff = dt / (1 - exp(-dt /
+  // tau)): 10 % more at 0.04 s, 27 % more at 0.1 s.
+  const double tau = EngineConfig{}.shutdown_time_constant_s;
+  const double expected = kVacuumThrust_n * (0.5 + tau * (1.0 - std::exp(-3.5 / tau)));
+  for (const double dt : {0.01, 0.04, 0.1, 0.25}) {
+    EngineCluster engines(nine_engines(), 1);
+    engines.set_command(0, 0, true, 1.0, 0.0, 0.0);
+    run_for(engines, kSettle_s, 0.01);
+    EXPECT_NEAR(impulse_of(engines, 4.0, dt, 0.5), expected, 1e-9 * expected) << "dt " << dt;
+  }
+  EngineCluster held(nine_engines(), 1);
+  held.set_command(0, 0, true, 1.0, 0.0, 0.0);
+  run_for(held, kSettle_s, 0.01);
+  const double tail_held = impulse_of(held, 4.0, 0.1, 0.5, true) / kVacuumThrust_n - 0.5;
+  EXPECT_NEAR(tail_held / tau, 0.1 / (1.0 - std::exp(-0.1 / tau)) / tau, 1e-3);
+  EXPECT_GT(tail_held / tau, 1.25);
+}
+
+TEST(EngineCluster, AShutDownScheduledInsideAStepCutsThereAndLeavesTheExactTailOff) {
+  // Full thrust cut at 0.37 s on 0.1 s steps: the same impulse as on 0.01 s steps cut at 0.37 s
+  // on their grid, and the run level at 0.4 s is exp(-0.03 / tau); the command is off after it.
+  const double tau = EngineConfig{}.shutdown_time_constant_s;
+  const double expected = kVacuumThrust_n * (0.37 + tau * (1.0 - std::exp(-(2.0 - 0.37) / tau)));
+  EngineCluster fine(nine_engines(), 1), coarse(nine_engines(), 1);
+  for (EngineCluster* engines : {&fine, &coarse}) {
+    engines->set_command(0, 0, true, 1.0, 0.0, 0.0);
+    run_for(*engines, kSettle_s, 0.01);
+  }
+  EXPECT_NEAR(impulse_of(fine, 2.0, 0.01, 0.37), expected, 1e-9 * expected);
+  EXPECT_NEAR(impulse_of(coarse, 2.0, 0.1, 0.37), expected, 1e-9 * expected);
+
+  EngineCluster one(nine_engines(), 1);
+  one.set_command(0, 0, true, 1.0, 0.0, 0.0);
+  run_for(one, kSettle_s, 0.01);
+  impulse_of(one, 0.3, 0.1, -1.0);  // three steps, no cut
+  one.shutdown_after_s(0)[0] = 0.07;
+  one.advance(0.1);
+  EXPECT_NEAR(one.run_level(0)[0], std::exp(-0.03 / tau), 1e-12);
+  EXPECT_EQ(one.ignition_command(0)[0], 0.0);
+  EXPECT_EQ(one.shutdown_after_s(0)[0], 0.0);
+  // A cut beyond the step is carried into the next one.
+  EngineCluster later(nine_engines(), 1);
+  later.set_command(0, 0, true, 1.0, 0.0, 0.0);
+  run_for(later, kSettle_s, 0.01);
+  later.shutdown_after_s(0)[0] = 0.15;
+  later.advance(0.1);
+  EXPECT_EQ(later.ignition_command(0)[0], 1.0);
+  EXPECT_NEAR(later.shutdown_after_s(0)[0], 0.05, 1e-15);
+  later.advance(0.1);
+  EXPECT_NEAR(later.run_level(0)[0], std::exp(-0.05 / tau), 1e-12);
+  EXPECT_EQ(later.ignition_command(0)[0], 0.0);
+}
+
+TEST(EngineCluster, StepMeanLoadsFollowTheRateLimitedThrottleAndGimbalSolutions) {
+  // Throttle 0.4 -> 1.0 (a ramp at the rate limit for 0.5 s, then the lag) and a gimbal step to
+  // 4 deg (ramp, then lag), held over one 0.6 s step: the step-mean flow and pitch moment are the
+  // means of the exact solutions (rate_limited_lag_step on a 1e-5 s grid, trapezoid sums).
+  EngineCluster engines(nine_engines(), 1);
+  const EngineConfig& c = engines.config().engine;
+  engines.set_command(0, 0, true, c.throttle_min, 0.0, 0.0);
+  run_for(engines, kSettle_s, 0.01);
+  engines.set_command(0, 0, true, 1.0, 4.0 * kDeg, 0.0);
+  const double h = 0.6;
+  const int n = 60000;
+  double thr = c.throttle_min, th = 0.0, sum_thr = 0.0, sum_th = 0.0;
+  for (int k = 0; k < n; ++k) {
+    const double thr1 = rate_limited_lag_step(thr, 1.0, c.throttle_time_constant_s, c.throttle_rate_max_ps, h / n);
+    const double th1 = rate_limited_lag_step(th, 4.0 * kDeg, c.gimbal_time_constant_s, c.gimbal_rate_max_radps, h / n);
+    sum_thr += 0.5 * (thr + thr1) / n;
+    sum_th += 0.5 * (th + th1) / n;
+    thr = thr1;
+    th = th1;
+  }
+  BodyLoads loads(1);
+  loads.zero();
+  engines.add_loads(Cg(engines.n_padded(), 20.0).arrays(), loads.view(), h);
+  // Trapezoid error (h/n)^2 / 12 x curvature: below 1e-9 here.
+  EXPECT_NEAR(engines.mass_flow_kgps(0)[0] / c.mass_flow_max_kgps, sum_thr, 1e-9);
+  // Pitch moment of the centre engine about a CG 17.5 m ahead: -T sin(theta) x 17.5 m, T at the
+  // mean throttle; theta recovered from the z force over the x force.
+  const BodyLoadsView v = loads.view();
+  EXPECT_NEAR(std::atan2(v.force_B_n[2][0], v.force_B_n[0][0]), sum_th, 1e-9);
+  // The step end is where advance() puts the actuators.
+  engines.advance(h);
+  EXPECT_NEAR(engines.throttle(0)[0], thr, 1e-12);
+  EXPECT_NEAR(engines.gimbal_pitch_rad(0)[0], th, 1e-12);
+}
+
 TEST(EngineCluster, FailedEngineHasNoThrustNoFlowAndCannotRestartUntilCleared) {
   EngineCluster engines(nine_engines(), 2);
   for (int lane = 0; lane < 2; ++lane)

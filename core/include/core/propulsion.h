@@ -29,9 +29,16 @@
 /// or 0 (off) with separate start-up and shut-down time constants, exact over the step. A failed
 /// engine has s = 0 at once and gives no thrust and no flow until the failure is cleared.
 ///
-/// Time stepping: loads (add_loads) are computed from the actuator states at the start of a step
-/// and held over the step (zero-order hold); advance(dt) then moves the states to the end of the
-/// step under the commands. Both are branch-free loops over lanes (one per engine) that vectorise.
+/// Time stepping: loads (add_loads(cg, out, dt)) are held over a step at the step means of the run
+/// level, throttle and gimbal positions under the commands held over the step (exact means of the
+/// exact actuator solutions, below); advance(dt) then moves the states to the end of the step.
+/// Held at the start-of-step state instead (a zero-order hold, add_loads with dt = 0), a shut-down
+/// gives a step-dependent tail-off impulse: a left Riemann sum of exp(-t / tau), 10 % more than
+/// the exact tau at 0.04 s steps for tau = 0.2 s, 27 % more at 0.1 s; and the thrust direction lags
+/// the gimbal by half a step. A shut-down may be scheduled inside a step (shutdown_after_s): the
+/// run level then follows its start-up law until that instant and its tail-off after it, so an
+/// engine cut-off does not have to fall on a step boundary. The loops are branch-free over lanes
+/// (one per engine) and vectorise; lanes with a shut-down inside the step are fixed up after.
 ///
 /// Validity: steady-state engine performance scaled by flow; flow separation in the nozzle at
 /// low throttle near sea level is not modelled; thrust transients are first-order fits, not a
@@ -142,6 +149,10 @@ class EngineCluster {
   /// [rad] Gimbal commands per lane; clamped to +-gimbal_max_rad.
   double* gimbal_pitch_command_rad(int e) { return col(kCmdPitch, e); }
   double* gimbal_yaw_command_rad(int e) { return col(kCmdYaw, e); }
+  /// [s] Scheduled shut-down of engine `e` per lane, seconds after the start of the next step
+  /// (0: none): a running engine's ignition command drops to 0 at that instant, inside the step
+  /// (or a later one). advance() applies it and clears it; writing the ignition command does not.
+  double* shutdown_after_s(int e) { return col(kCmdCutAfter, e); }
   /// Sets all four commands of one engine in one lane.
   void set_command(int lane, int e, bool on, double throttle, double pitch_rad, double yaw_rad);
   /// Marks engine `e` of lane `lane` failed (no thrust, no flow, run level 0) or clears the failure.
@@ -189,13 +200,17 @@ class EngineCluster {
   /// (with the lane's performance scales), whatever its present state.
   double full_thrust_n(int e, int lane, double p_ambient_pa) const;
 
-  /// Computes each engine's flow, vacuum thrust and thrust direction from the current actuator
-  /// states and ADDS, per lane, force, moment about the lane's centre of mass `cg` [m], pressure
-  /// area, pressure moment and mass flow to `out` (out.n lanes, <= n_padded()).
-  void add_loads(const CgArrays& cg, const BodyLoadsView& out);
+  /// Computes each engine's flow, vacuum thrust and thrust direction and ADDS, per lane, force,
+  /// moment about the lane's centre of mass `cg` [m], pressure area, pressure moment and mass flow
+  /// to `out` (out.n lanes, <= n_padded()). With `dt_s` > 0 they are the loads to hold over the
+  /// coming step of that length: from the step means of the run level, throttle and gimbal
+  /// positions under the present commands (and a scheduled shut-down), the values advance(dt_s)
+  /// integrates exactly; with `dt_s` = 0, from the present actuator states.
+  void add_loads(const CgArrays& cg, const BodyLoadsView& out, double dt_s = 0.0);
 
   /// Advances run levels and actuators over `dt_s` under the current commands (exact for
-  /// commands held over the step). Failed engines stay at run level 0.
+  /// commands held over the step), applying a shut-down scheduled inside the step. Failed engines
+  /// stay at run level 0.
   void advance(double dt_s);
 
   /// Gimbal allocation: sets the gimbal commands of every engine in every lane so that the
@@ -217,20 +232,27 @@ class EngineCluster {
   enum Field : int {
     kCmdOn, kCmdThrottle, kCmdPitch, kCmdYaw, kThrottle, kRunLevel, kPitch, kYaw, kFailed,
     kMassFlow, kThrustVac, kPressureArea, kFlowScale, kVeScale, kBiasPitch, kBiasYaw, kGimbalBiasPitch,
-    kGimbalBiasYaw, kNumFields
+    kGimbalBiasYaw, kCmdCutAfter, kNumFields
   };
   // Per-lane (not per-engine) dispersions.
   enum LaneCol : int { kThrottleTauScale, kGimbalTauScale, kNumLaneCols };
   // Per-lane scratch components.
   enum Scratch : int {
     kCosPitch, kSinPitch, kCosYaw, kSinYaw, kTotalFlow, kLagTarget, kLagError, kLagDecay, kPitchEff, kYawEff, kZero,
-    kNumScratch
+    kLagTLin, kMeanThrottle, kMeanRun, kNumScratch
   };
   double* col(int field, int e) const { return state_.col(field * n_engines_ + e); }
   /// y <- rate_limited_lag_step(y, clamp(command + bias, lo, hi), tau_s * tau_scale, ...) for lanes
   /// 0..n-1, vectorised; `bias` may be null (no bias).
   void lag_step_lanes(double* y, const double* command, const double* bias, double lo, double hi, double tau_s,
                       const double* tau_scale, double rate_max, double dt_s, int n);
+  /// mean[i] <- the mean over [0, dt_s] (dt_s > 0) of the solution lag_step_lanes advances, from
+  /// y[i] under the same command; y is not changed.
+  void lag_mean_lanes(const double* y, const double* command, const double* bias, double lo, double hi,
+                      double tau_s, const double* tau_scale, double rate_max, double dt_s, int n, double* mean);
+  /// mean[i] <- the mean over [0, dt_s] (dt_s > 0) of engine e's run level (without the failure
+  /// factor) under its ignition command and scheduled shut-down.
+  void run_level_mean_lanes(int e, double dt_s, int n, double* mean);
 
   EngineClusterConfig config_;
   int n_engines_;
