@@ -1771,15 +1771,20 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       const double excess_mps = speed - entry_accel * tau_off_s - m.entry_burn.end_speed_mps;
       const double speed_rate = v_hat.dot(R_EB * est.f_B_mps2 + gravitation_E(dyn->model().gravity, p));
       const bool speed_cut_in_period = excess_mps >= 0.0 && speed_rate < 0.0 && excess_mps < -speed_rate * h_gnc;
-      // The propellant reserve is met the same way: the cut comes the tail-off's propellant early, so
-      // that the burn with its tail-off ends at the reserve, where the impact predictor ends it
-      // (plus half a GNC period: this cut stays on the grid). Cut at the reserve, the tail-off's
-      // 12 m/s more braking put the engine-out runs' landing points 600-800 m short (seed 101, runs
-      // 211 and 1583, session 7).
-      const bool other_end = excess_mps < 0.0 || t_in_phase > m.entry_burn.max_duration_s ||
-                             propellant_kg - entry_flow_kgps * (tau_off_s + 0.5 * h_gnc) <= m.entry_burn.min_propellant_kg;
-      if (other_end || speed_cut_in_period) {
-        const double t_cut = other_end ? t : t + excess_mps / -speed_rate;
+      // The propellant reserve is met the same way: the cut comes the tail-off's propellant (flow x
+      // tau) early, so that the burn with its tail-off ends at the reserve, where the impact
+      // predictor ends it, and inside the period where the propellant, falling at the present flow,
+      // reaches that. Cut at the reserve, the tail-off's 12 m/s more braking put the engine-out
+      // runs' landing points 600-800 m short (seed 101, runs 211 and 1583, session 7).
+      const double reserve_excess_kg = propellant_kg - entry_flow_kgps * tau_off_s - m.entry_burn.min_propellant_kg;
+      const bool reserve_cut_in_period =
+          reserve_excess_kg >= 0.0 && entry_flow_kgps > 0.0 && reserve_excess_kg < entry_flow_kgps * h_gnc;
+      const bool other_end = excess_mps < 0.0 || t_in_phase > m.entry_burn.max_duration_s || reserve_excess_kg < 0.0;
+      if (other_end || speed_cut_in_period || reserve_cut_in_period) {
+        double t_cut = t + h_gnc;
+        if (speed_cut_in_period) t_cut = std::min(t_cut, t + excess_mps / -speed_rate);
+        if (reserve_cut_in_period) t_cut = std::min(t_cut, t + reserve_excess_kg / entry_flow_kgps);
+        if (other_end) t_cut = t;
         if (t_cut > t) cut_engines_at(t_cut);
         else set_engines(kNone, veh.engines.engine.throttle_min);
         std::ostringstream s;

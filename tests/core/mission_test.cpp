@@ -255,8 +255,9 @@ TEST(Mission, ThePredictorStepBarelyMovesTheNominalFlight) {
     records.push_back(batch.record(0));
     EXPECT_EQ(records.back().outcome, Outcome::landed) << step_s;
   }
+  // (The entry burn lights on its window's 0.1 s grid: one step apart at most.)
   const std::pair<MissionEvent, double> events[] = {
-      {MissionEvent::meco, 0.05}, {MissionEvent::entry_burn_start, 0.1}, {MissionEvent::landing_burn_start, 0.2}};
+      {MissionEvent::meco, 0.05}, {MissionEvent::entry_burn_start, 0.1 + 1e-9}, {MissionEvent::landing_burn_start, 0.2}};
   for (std::size_t k = 1; k < records.size(); ++k) {  // against the 0.5 s predictor
     for (const auto& [e, tol] : events)
       EXPECT_NEAR(event_time(records[k], e), event_time(records[0], e), tol) << to_string(e) << ", run " << k;
@@ -268,12 +269,13 @@ TEST(Mission, ThePredictorStepBarelyMovesTheNominalFlight) {
 }
 
 TEST(Mission, StepWindowsStepCoarselyAndChangeTheLandingLittle) {
-  // The drone-ship mission steps at 0.1 s from 0 s to 200 s (ascent, MECO, flip), 0.2 s from
-  // 200 s to 395 s (coast), 0.1 s from 395 s to 504 s (entry burn, aerodynamic descent) and
-  // 0.04 s from 504 s to 522 s (the landing burn's first seconds) (run.step_windows): 4 derivative
-  // evaluations saved per fine step skipped, and the flight lands as before.
+  // The drone-ship mission steps at 0.2 s from 0 s to 150 s (ascent), 0.1 s from 150 s to 200 s
+  // (MECO, flip), 0.2 s from 200 s to 395 s (coast), 0.1 s from 395 s to 504 s (entry burn,
+  // aerodynamic descent) and 0.04 s from 504 s to 522 s (the landing burn's first seconds)
+  // (run.step_windows): 4 derivative evaluations saved per fine step skipped, and the flight lands
+  // as before.
   const MissionConfig windowed = load_mission(source("data/missions/asds.toml"));
-  ASSERT_EQ(windowed.run.step_windows.size(), 4u);
+  ASSERT_EQ(windowed.run.step_windows.size(), 5u);
   MissionConfig fine = windowed;
   fine.run.step_windows.clear();
   MissionBatch a(windowed, {LaneInputs{}}), b(fine, {LaneInputs{}});
@@ -318,12 +320,12 @@ TEST(Mission, GyroSamplesFollowTheRateWithinAStepSoAStepChangeDuringTheFlipLeave
   // filter then no longer accepts the GNSS fixes); interpolated over the step, nothing is left
   // but the IMU's own errors (a navigation-grade gyro: ~0.003 deg over the coast).
   MissionConfig m = load_mission(source("data/missions/asds.toml"));
-  ASSERT_EQ(m.run.step_windows.size(), 4u);
-  ASSERT_EQ(m.run.step_windows[0].step_s, 0.1);
-  ASSERT_EQ(m.run.step_windows[0].until_s, 200.0);
-  // The ascent's window ends before MECO; the flip's opens at 176 s.
-  m.run.step_windows[0].until_s = 155.0;
-  m.run.step_windows.insert(m.run.step_windows.begin() + 1, StepWindow{176.0, 200.0, 0.1});
+  ASSERT_EQ(m.run.step_windows.size(), 5u);
+  ASSERT_EQ(m.run.step_windows[1].step_s, 0.1);
+  ASSERT_EQ(m.run.step_windows[1].until_s, 200.0);
+  // MECO's window ends before the flip; the flip's opens at 176 s.
+  m.run.step_windows[1].until_s = 161.0;
+  m.run.step_windows.insert(m.run.step_windows.begin() + 2, StepWindow{176.0, 200.0, 0.1});
   const std::unique_ptr<MissionBatch> flown = fly_recorded(m);
   const MissionBatch& batch = *flown;
   const MissionRecord& r = batch.record(0);
@@ -348,14 +350,15 @@ TEST(Mission, GyroSamplesFollowTheRateWithinAStepSoAStepChangeDuringTheFlipLeave
 }
 
 TEST(Mission, TheFilterHoldsTheAscentVelocityOnCoarseStepsWithoutGatingAFix) {
-  // The drone-ship mission's ascent is flown at 0.1 s steps (data/missions/asds.toml). The IMU is
-  // given the step's mean specific force (the RK4 stages' weights); the last stage alone leads it
-  // by h/2 df/dt (about 0.035 m/s^2 at 4 g on 0.1 s steps), which the filter took for a velocity
-  // error of 0.33 m/s by 146 s, and its chi-square gate then rejected 20 GNSS fixes in a row. With
-  // the mean: 0.07 m/s at most (the GNSS's own noise), no fix gated in a row.
+  // The drone-ship mission's ascent is flown at 0.2 s steps (data/missions/asds.toml; 0.1 s until
+  // session 16). The IMU is given the step's mean specific force (the RK4 stages' weights); the
+  // last stage alone leads it by h/2 df/dt (about 0.035 m/s^2 at 4 g on 0.1 s steps), which the
+  // filter took for a velocity error of 0.33 m/s by 146 s at 0.1 s, and its chi-square gate then
+  // rejected 20 GNSS fixes in a row. With the mean: 0.07 m/s at most at 0.1 s, 0.10 m/s at 0.2 s
+  // (the GNSS's own noise), no fix gated.
   MissionConfig m = load_mission(source("data/missions/asds.toml"));
   ASSERT_FALSE(m.run.step_windows.empty());
-  ASSERT_EQ(m.run.step_windows.front().step_s, 0.1);
+  ASSERT_EQ(m.run.step_windows.front().step_s, 0.2);
   m.limits.max_time_s = m.run.step_windows.front().until_s;
   const std::unique_ptr<MissionBatch> flown = fly_recorded(m);
   const MissionBatch& batch = *flown;
@@ -365,7 +368,7 @@ TEST(Mission, TheFilterHoldsTheAscentVelocityOnCoarseStepsWithoutGatingAFix) {
   double worst = 0.0;
   for (std::size_t k = 0; k < t.size(); ++k)
     if (t[k] >= 20.0) worst = std::max(worst, err[k]);
-  EXPECT_GT(t.back(), 150.0);
+  EXPECT_GE(t.back(), m.limits.max_time_s - 0.2);
   EXPECT_LT(worst, 0.12);
   for (const std::string& line : batch.record(0).event_notes) EXPECT_EQ(line.find("rejected by the gate"), std::string::npos) << line;
 }
@@ -692,8 +695,9 @@ TEST(Mission, OuterEngineFailedAt60sStillLands) {
   // The entry burn ends on its propellant reserve, and the cut comes the tail-off's propellant
   // early, so that the burn with its tail-off (0.2 s time constant, about 130 kg on three engines)
   // ends at the reserve, as the impact predictor plans it. Tolerance 40 kg: the lead takes the flow
-  // times the time constant, while the real tail-off also drops the throttle to its minimum (23 kg
-  // above the reserve here, 0.5 m/s of the burn); cut at the reserve itself it ended 121 kg below.
+  // times the time constant, while the real tail-off also drops the throttle to its minimum (21 kg
+  // above the reserve here, 0.5 m/s of the burn); cut at the reserve itself it ended 121 kg below,
+  // and cut on the 0.1 s step grid instead of inside the step 52 kg above (session 16).
   constexpr double kReserveTol_kg = 40.0;
   const TrajectoryRecorder& tr = *batch.trajectory(0);
   const double t_after_tail_off = event_time(r, MissionEvent::entry_burn_end) + 2.0;
