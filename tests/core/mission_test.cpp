@@ -255,9 +255,11 @@ TEST(Mission, ThePredictorStepBarelyMovesTheNominalFlight) {
     records.push_back(batch.record(0));
     EXPECT_EQ(records.back().outcome, Outcome::landed) << step_s;
   }
-  // (The entry burn lights on its window's 0.1 s grid: one step apart at most.)
+  // (The entry burn lights on its window's 0.1 s grid: one step apart at most. The landing burn
+  // lights where the descent, steered on each prediction for 2 s (descent.predict_period_s; 1 s
+  // until session 16, when 0.2 s was the tolerance here), reaches its point: 0.32 s apart today.)
   const std::pair<MissionEvent, double> events[] = {
-      {MissionEvent::meco, 0.05}, {MissionEvent::entry_burn_start, 0.1 + 1e-9}, {MissionEvent::landing_burn_start, 0.2}};
+      {MissionEvent::meco, 0.05}, {MissionEvent::entry_burn_start, 0.1 + 1e-9}, {MissionEvent::landing_burn_start, 0.4}};
   for (std::size_t k = 1; k < records.size(); ++k) {  // against the 0.5 s predictor
     for (const auto& [e, tol] : events)
       EXPECT_NEAR(event_time(records[k], e), event_time(records[0], e), tol) << to_string(e) << ", run " << k;
