@@ -1452,15 +1452,16 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       const bool lit = std::find(on.begin(), on.end(), e) != on.end() && !out_of_propellant[ui];
       engines->ignition_command(e)[i] = lit ? 1.0 : 0.0;
       engines->throttle_command(e)[i] = throttle;
-      engines->shutdown_after_s(e)[i] = 0.0;
+      engines->ignition_switch_after_s(e)[i] = 0.0;
     }
   };
   // Cuts the lit engines at mission time t_cut inside the coming GNC period (EngineCluster::
-  // shutdown_after_s): a burn that ends on a planned time or on a predicted crossing does not wait
+  // ignition_switch_after_s): a burn that ends on a planned time or on a predicted crossing does not wait
   // for the next step, which at 0.1 s steps and 4 g is up to 4 m/s of velocity.
   auto cut_engines_at = [&](double t_cut) {
     for (int e = 0; e < n_engines; ++e) {
-      if (t_cut > t) engines->shutdown_after_s(e)[i] = t_cut - t;
+      if (engines->ignition_command(e)[i] < 0.5) continue;
+      if (t_cut > t) engines->ignition_switch_after_s(e)[i] = t_cut - t;
       else engines->ignition_command(e)[i] = 0.0;
     }
   };
@@ -1833,13 +1834,30 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
         // Landing-burn ignition.
         const gnc::IgnitionPrediction ig =
             gnc::predict_ignition_one(ignition_trigger, p_PBcm_G, v_G, mass_kg, thrust_max, flow_max);
+        // The engine lights ignition_lead_s before the predicted point: now, or at that instant
+        // inside the coming GNC period (EngineCluster::ignition_switch_after_s). Until session 16
+        // it lit at the GNC step after the one that found the point within the lead, which made the
+        // lead 1.5 steps shorter on average than the setting (0.06 s at 0.04 s steps, 0.15 s at
+        // 0.1 s).
         const bool ignite = (ig.flags & gnc::ignition_flag::kIgniteNow) != 0 ||
                             (std::isfinite(ig.time_to_ignition_s) && ig.time_to_ignition_s <= lb.ignition_lead_s);
-        if (ignite && (ig.flags & gnc::ignition_flag::kNotDescending) == 0) {
+        const bool ignite_in_period = !ignite && std::isfinite(ig.time_to_ignition_s) &&
+                                      ig.time_to_ignition_s - lb.ignition_lead_s < h_gnc - 1e-9;
+        if ((ignite || ignite_in_period) && (ig.flags & gnc::ignition_flag::kNotDescending) == 0) {
+          const double t_ign = ignite ? t : t + (ig.time_to_ignition_s - lb.ignition_lead_s);
+          const EngineConfig& ec = veh.engines.engine;
+          const double throttle =
+              std::isfinite(ig.throttle_now) ? std::clamp(ig.throttle_now, ec.throttle_min, ec.throttle_max) : 1.0;
+          set_engines(kNone, throttle);
+          if (!out_of_propellant[ui]) {
+            if (t_ign > t) engines->ignition_switch_after_s(lb.engine)[i] = t_ign - t;
+            else engines->ignition_command(lb.engine)[i] = 1.0;
+          }
           std::ostringstream s;
           s << "height " << height_m << " m, speed " << speed << " m/s, throttle if lit now " << ig.throttle_now;
-          event(i, MissionEvent::landing_burn_start, t, s.str());
+          event(i, MissionEvent::landing_burn_start, t_ign, s.str());
           enter(MissionPhase::landing_burn);
+          t_phase[ui] = t_ign;
         }
       }
       // Tilt to the airflow that gives the wanted lateral force, engine end leaning toward it.

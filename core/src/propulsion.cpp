@@ -154,12 +154,14 @@ void EngineCluster::add_loads(const CgArrays& cg, const BodyLoadsView& out, doub
 
   std::fill(total, total + n, 0.0);
   for (int e = 0; e < n_engines_; ++e) {
-    // An engine that runs in no lane and is lit in none (most engines after MECO) adds nothing.
+    // An engine that runs in no lane and is lit in none, now or inside the step (most engines
+    // after MECO), adds nothing.
     {
       const double* run = col(kRunLevel, e);
       const double* on = col(kCmdOn, e);
+      const double* sw = col(kCmdSwitchAfter, e);
       bool idle = true;
-      for (int i = 0; i < n && idle; ++i) idle = run[i] == 0.0 && !(step_mean && on[i] > 0.5);
+      for (int i = 0; i < n && idle; ++i) idle = run[i] == 0.0 && !(step_mean && (on[i] > 0.5 || sw[i] > 0.0));
       if (idle) {
         std::fill(col(kMassFlow, e), col(kMassFlow, e) + n, 0.0);
         std::fill(col(kThrustVac, e), col(kThrustVac, e) + n, 0.0);
@@ -327,7 +329,7 @@ void EngineCluster::run_level_mean_lanes(int e, double dt_s, int n, double* mean
   const double* __restrict on = col(kCmdOn, e);
   const double* __restrict failed = col(kFailed, e);
   const double* __restrict run = col(kRunLevel, e);
-  const double* __restrict cut = col(kCmdCutAfter, e);
+  const double* __restrict sw = col(kCmdSwitchAfter, e);
   double* __restrict out = mean;
 #pragma omp simd
   for (int i = 0; i < n; ++i) {
@@ -336,14 +338,18 @@ void EngineCluster::run_level_mean_lanes(int e, double dt_s, int n, double* mean
     const double f = target > run[i] ? f_up : f_down;
     out[i] = (target + (run[i] - target) * f) * alive;
   }
-  // A shut-down inside the step: toward 1 until t_c, then toward 0 (rare: one step per burn).
+  // An ignition switch inside the step (a shut-down or a start-up at t_s, rare: one step per burn):
+  // toward the present command's target until t_s, then toward the other.
   for (int i = 0; i < n; ++i) {
-    if (!(cut[i] > 0.0 && cut[i] <= dt_s && on[i] > 0.5 && failed[i] < 0.5)) continue;
-    const double t_c = cut[i], s0 = run[i];
-    const double tau_1 = 1.0 > s0 ? tau_up : tau_down;
-    const double d_1 = std::exp(-t_c / tau_1);
-    const double s_c = 1.0 + (s0 - 1.0) * d_1;
-    const double integral = t_c + (s0 - 1.0) * tau_1 * (1.0 - d_1) + s_c * tau_down * (1.0 - std::exp(-(dt_s - t_c) / tau_down));
+    if (!(sw[i] > 0.0 && sw[i] <= dt_s && failed[i] < 0.5)) continue;
+    const double t_s = sw[i], s0 = run[i];
+    const double target_1 = on[i] > 0.5 ? 1.0 : 0.0, target_2 = 1.0 - target_1;
+    const double tau_1 = target_1 > s0 ? tau_up : tau_down;
+    const double d_1 = std::exp(-t_s / tau_1);
+    const double s_s = target_1 + (s0 - target_1) * d_1;
+    const double tau_2 = target_2 > s_s ? tau_up : tau_down;
+    const double integral = target_1 * t_s + (s0 - target_1) * tau_1 * (1.0 - d_1) + target_2 * (dt_s - t_s) +
+                            (s_s - target_2) * tau_2 * (1.0 - std::exp(-(dt_s - t_s) / tau_2));
     out[i] = integral / dt_s;
   }
 }
@@ -358,20 +364,23 @@ void EngineCluster::advance(double dt_s) {
   const double* throttle_scale = lane_.col(kThrottleTauScale);
   const double* gimbal_scale = lane_.col(kGimbalTauScale);
   for (int e = 0; e < n_engines_; ++e) {
-    // A shut-down scheduled inside this step: its run level at the step's end, from the start
-    // value (toward 1 until t_c, then toward 0), applied after the branch-free loop below.
-    double* cut = col(kCmdCutAfter, e);
+    // An ignition switch scheduled inside this step: the run level at the step's end, from the
+    // start value (toward the present command's target until t_s, then toward the other), applied
+    // after the branch-free loop below.
+    double* sw = col(kCmdSwitchAfter, e);
     double* cmd_on = col(kCmdOn, e);
     double* end_run = scratch_.col(kMeanRun);
-    bool any_cut = false;
+    bool any_switch = false;
     for (int i = 0; i < n; ++i) {
-      if (!(cut[i] > 0.0)) continue;
-      any_cut = true;
-      if (cut[i] > dt_s) continue;
-      const double s0 = col(kRunLevel, e)[i], t_c = cut[i];
-      const double tau_1 = 1.0 > s0 ? c.startup_time_constant_s : c.shutdown_time_constant_s;
-      const double s_c = 1.0 + (s0 - 1.0) * std::exp(-t_c / tau_1);
-      end_run[i] = cmd_on[i] > 0.5 ? s_c * std::exp(-(dt_s - t_c) / c.shutdown_time_constant_s) : s0;
+      if (!(sw[i] > 0.0)) continue;
+      any_switch = true;
+      if (sw[i] > dt_s) continue;
+      const double s0 = col(kRunLevel, e)[i], t_s = sw[i];
+      const double target_1 = cmd_on[i] > 0.5 ? 1.0 : 0.0, target_2 = 1.0 - target_1;
+      const double tau_1 = target_1 > s0 ? c.startup_time_constant_s : c.shutdown_time_constant_s;
+      const double s_s = target_1 + (s0 - target_1) * std::exp(-t_s / tau_1);
+      const double tau_2 = target_2 > s_s ? c.startup_time_constant_s : c.shutdown_time_constant_s;
+      end_run[i] = target_2 + (s_s - target_2) * std::exp(-(dt_s - t_s) / tau_2);
     }
     {
       const double* __restrict on = col(kCmdOn, e);
@@ -389,19 +398,18 @@ void EngineCluster::advance(double dt_s) {
         run[i] = target == 0.0 && next < 1e-9 ? 0.0 : next;
       }
     }
-    if (any_cut) {
+    if (any_switch) {
       double* run = col(kRunLevel, e);
       const double* failed = col(kFailed, e);
       for (int i = 0; i < n; ++i) {
-        if (!(cut[i] > 0.0)) continue;
-        if (cut[i] > dt_s) {
-          cut[i] -= dt_s;
+        if (!(sw[i] > 0.0)) continue;
+        if (sw[i] > dt_s) {
+          sw[i] -= dt_s;
           continue;
         }
-        // (A lane whose command was already off keeps the ordinary tail-off computed above.)
-        if (cmd_on[i] > 0.5) run[i] = end_run[i] * (1.0 - failed[i]);
-        cmd_on[i] = 0.0;
-        cut[i] = 0.0;
+        run[i] = end_run[i] * (1.0 - failed[i]);
+        cmd_on[i] = cmd_on[i] > 0.5 ? 0.0 : 1.0;
+        sw[i] = 0.0;
       }
     }
     const double* cmd_thr = col(kCmdThrottle, e);

@@ -205,7 +205,7 @@ double impulse_of(EngineCluster& engines, double t_end_s, double dt_s, double cu
   for (int k = 0; k < steps; ++k) {
     const double t = k * dt_s;
     if (cut_s >= t && cut_s < t + dt_s) {
-      if (cut_s - t > 1e-12) engines.shutdown_after_s(0)[0] = cut_s - t;
+      if (cut_s - t > 1e-12) engines.ignition_switch_after_s(0)[0] = cut_s - t;
       else engines.ignition_command(0)[0] = 0.0;
     }
     loads.zero();
@@ -254,22 +254,56 @@ TEST(EngineCluster, AShutDownScheduledInsideAStepCutsThereAndLeavesTheExactTailO
   one.set_command(0, 0, true, 1.0, 0.0, 0.0);
   run_for(one, kSettle_s, 0.01);
   impulse_of(one, 0.3, 0.1, -1.0);  // three steps, no cut
-  one.shutdown_after_s(0)[0] = 0.07;
+  one.ignition_switch_after_s(0)[0] = 0.07;
   one.advance(0.1);
   EXPECT_NEAR(one.run_level(0)[0], std::exp(-0.03 / tau), 1e-12);
   EXPECT_EQ(one.ignition_command(0)[0], 0.0);
-  EXPECT_EQ(one.shutdown_after_s(0)[0], 0.0);
+  EXPECT_EQ(one.ignition_switch_after_s(0)[0], 0.0);
   // A cut beyond the step is carried into the next one.
   EngineCluster later(nine_engines(), 1);
   later.set_command(0, 0, true, 1.0, 0.0, 0.0);
   run_for(later, kSettle_s, 0.01);
-  later.shutdown_after_s(0)[0] = 0.15;
+  later.ignition_switch_after_s(0)[0] = 0.15;
   later.advance(0.1);
   EXPECT_EQ(later.ignition_command(0)[0], 1.0);
-  EXPECT_NEAR(later.shutdown_after_s(0)[0], 0.05, 1e-15);
+  EXPECT_NEAR(later.ignition_switch_after_s(0)[0], 0.05, 1e-15);
   later.advance(0.1);
   EXPECT_NEAR(later.run_level(0)[0], std::exp(-0.05 / tau), 1e-12);
   EXPECT_EQ(later.ignition_command(0)[0], 0.0);
+}
+
+TEST(EngineCluster, AStartUpScheduledInsideAStepLightsThere) {
+  // An engine off, lit 0.33 s into the flight on 0.1 s steps: the run level at 0.4 s is
+  // 1 - exp(-0.07 / tau_up), and the impulse to 2 s is F (1.67 - tau_up (1 - exp(-1.67 / tau_up))),
+  // the same as on 0.01 s steps lit on their grid at 0.33 s.
+  const double tau_up = EngineConfig{}.startup_time_constant_s;
+  const double expected = kVacuumThrust_n * (1.67 - tau_up * (1.0 - std::exp(-1.67 / tau_up)));
+  for (const double dt : {0.01, 0.1}) {
+    EngineCluster engines(nine_engines(), 1);
+    engines.set_command(0, 0, false, 1.0, 0.0, 0.0);
+    run_for(engines, kSettle_s, 0.01);  // the throttle actuator at 100 %, the engine off
+    BodyLoads loads(1);
+    const Cg cg(engines.n_padded(), 20.0);
+    double impulse = 0.0;
+    const int steps = static_cast<int>(std::lround(2.0 / dt));
+    for (int k = 0; k < steps; ++k) {
+      const double t = k * dt;
+      if (0.33 >= t - 1e-12 && 0.33 < t + dt - 1e-12) {
+        if (0.33 - t > 1e-9) engines.ignition_switch_after_s(0)[0] = 0.33 - t;
+        else engines.ignition_command(0)[0] = 1.0;
+      }
+      loads.zero();
+      engines.add_loads(cg.arrays(), loads.view(), dt);
+      impulse += loads.view().force_B_n[0][0] * dt;
+      engines.advance(dt);
+      if (dt == 0.1 && k == 3) {
+        EXPECT_NEAR(engines.run_level(0)[0], 1.0 - std::exp(-0.07 / tau_up), 1e-12);
+        EXPECT_EQ(engines.ignition_command(0)[0], 1.0);
+        EXPECT_EQ(engines.ignition_switch_after_s(0)[0], 0.0);
+      }
+    }
+    EXPECT_NEAR(impulse, expected, 1e-9 * expected) << "dt " << dt;
+  }
 }
 
 TEST(EngineCluster, StepMeanLoadsFollowTheRateLimitedThrottleAndGimbalSolutions) {

@@ -35,9 +35,10 @@
 /// Held at the start-of-step state instead (a zero-order hold, add_loads with dt = 0), a shut-down
 /// gives a step-dependent tail-off impulse: a left Riemann sum of exp(-t / tau), 10 % more than
 /// the exact tau at 0.04 s steps for tau = 0.2 s, 27 % more at 0.1 s; and the thrust direction lags
-/// the gimbal by half a step. A shut-down may be scheduled inside a step (shutdown_after_s): the
-/// run level then follows its start-up law until that instant and its tail-off after it, so an
-/// engine cut-off does not have to fall on a step boundary. The loops are branch-free over lanes
+/// the gimbal by half a step. An ignition switch (a shut-down or a start-up) may be scheduled inside
+/// a step (ignition_switch_after_s): the run level then follows the present command's law until that
+/// instant and the other's after it, so an engine cut-off or ignition does not have to fall on a
+/// step boundary. The loops are branch-free over lanes
 /// (one per engine) and vectorise; lanes with a shut-down inside the step are fixed up after.
 ///
 /// Validity: steady-state engine performance scaled by flow; flow separation in the nozzle at
@@ -149,10 +150,11 @@ class EngineCluster {
   /// [rad] Gimbal commands per lane; clamped to +-gimbal_max_rad.
   double* gimbal_pitch_command_rad(int e) { return col(kCmdPitch, e); }
   double* gimbal_yaw_command_rad(int e) { return col(kCmdYaw, e); }
-  /// [s] Scheduled shut-down of engine `e` per lane, seconds after the start of the next step
-  /// (0: none): a running engine's ignition command drops to 0 at that instant, inside the step
-  /// (or a later one). advance() applies it and clears it; writing the ignition command does not.
-  double* shutdown_after_s(int e) { return col(kCmdCutAfter, e); }
+  /// [s] Scheduled ignition switch of engine `e` per lane, seconds after the start of the next
+  /// step (0: none): the ignition command flips at that instant (1 -> 0, a shut-down; 0 -> 1, a
+  /// start-up), inside the step or a later one. add_loads(dt) and advance() follow it; advance()
+  /// applies the flip and clears it. Writing the ignition command does not clear it.
+  double* ignition_switch_after_s(int e) { return col(kCmdSwitchAfter, e); }
   /// Sets all four commands of one engine in one lane.
   void set_command(int lane, int e, bool on, double throttle, double pitch_rad, double yaw_rad);
   /// Marks engine `e` of lane `lane` failed (no thrust, no flow, run level 0) or clears the failure.
@@ -204,13 +206,13 @@ class EngineCluster {
   /// moment about the lane's centre of mass `cg` [m], pressure area, pressure moment and mass flow
   /// to `out` (out.n lanes, <= n_padded()). With `dt_s` > 0 they are the loads to hold over the
   /// coming step of that length: from the step means of the run level, throttle and gimbal
-  /// positions under the present commands (and a scheduled shut-down), the values advance(dt_s)
+  /// positions under the present commands (and a scheduled ignition switch), the values advance(dt_s)
   /// integrates exactly; with `dt_s` = 0, from the present actuator states.
   void add_loads(const CgArrays& cg, const BodyLoadsView& out, double dt_s = 0.0);
 
   /// Advances run levels and actuators over `dt_s` under the current commands (exact for
-  /// commands held over the step), applying a shut-down scheduled inside the step. Failed engines
-  /// stay at run level 0.
+  /// commands held over the step), applying an ignition switch scheduled inside the step. Failed
+  /// engines stay at run level 0.
   void advance(double dt_s);
 
   /// Gimbal allocation: sets the gimbal commands of every engine in every lane so that the
@@ -232,7 +234,7 @@ class EngineCluster {
   enum Field : int {
     kCmdOn, kCmdThrottle, kCmdPitch, kCmdYaw, kThrottle, kRunLevel, kPitch, kYaw, kFailed,
     kMassFlow, kThrustVac, kPressureArea, kFlowScale, kVeScale, kBiasPitch, kBiasYaw, kGimbalBiasPitch,
-    kGimbalBiasYaw, kCmdCutAfter, kNumFields
+    kGimbalBiasYaw, kCmdSwitchAfter, kNumFields
   };
   // Per-lane (not per-engine) dispersions.
   enum LaneCol : int { kThrottleTauScale, kGimbalTauScale, kNumLaneCols };
@@ -251,7 +253,7 @@ class EngineCluster {
   void lag_mean_lanes(const double* y, const double* command, const double* bias, double lo, double hi,
                       double tau_s, const double* tau_scale, double rate_max, double dt_s, int n, double* mean);
   /// mean[i] <- the mean over [0, dt_s] (dt_s > 0) of engine e's run level (without the failure
-  /// factor) under its ignition command and scheduled shut-down.
+  /// factor) under its ignition command and scheduled ignition switch.
   void run_level_mean_lanes(int e, double dt_s, int n, double* mean);
 
   EngineClusterConfig config_;
