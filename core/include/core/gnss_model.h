@@ -94,8 +94,9 @@ class GnssReceiver {
 
   /// Feeds the true position p_EBcm_E_m [m] and velocity v_EBcm_E_mps [m/s] (ECEF) at time t_s [s]
   /// (non-decreasing between calls). If t_s is at or after the next epoch time (within 1e-9 s), a fix
-  /// valid at t_s is created (unless t_s is in a dropout) and queued. At most one epoch per call: call
-  /// at least at rate_hz. Precondition (TOUCHDOWN_CHECK): queue not full.
+  /// of the latest epoch at or before t_s, valid at t_s, is created (unless t_s is in a dropout) and
+  /// queued; the Gauss-Markov error is advanced over the epochs a longer step skipped, with their
+  /// own draws. Precondition (TOUCHDOWN_CHECK): queue not full.
   void observe(double t_s, const Vec3& p_EBcm_E_m, const Vec3& v_EBcm_E_mps);
 
   /// Takes the oldest queued fix whose delivery time is <= t_s (+1e-9 s) into `fix`; false if none.
