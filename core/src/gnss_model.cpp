@@ -90,7 +90,8 @@ bool GnssReceiver::in_dropout(double t_s) const {
   return false;
 }
 
-void GnssReceiver::observe(double t_s, const Vec3& p_EBcm_E_m, const Vec3& v_EBcm_E_mps) {
+void GnssReceiver::observe(double t_s, const Vec3& p_EBcm_E_m, const Vec3& v_EBcm_E_mps, std::uint64_t keep_every) {
+  TOUCHDOWN_CHECK(keep_every >= 1, keep_every);
   const double t_epoch_s = static_cast<double>(k_) / config_.rate_hz;
   if (t_s < t_epoch_s - kTimeTol_s) return;
   // The latest epoch at or before t_s: a step longer than the epoch interval skips the epochs in
@@ -111,6 +112,15 @@ void GnssReceiver::observe(double t_s, const Vec3& p_EBcm_E_m, const Vec3& v_EBc
   // GM part (sigma 0, the default) its error stays exactly 0 and its triad is not drawn (the white
   // triads keep their streams and counters, so the values are the same either way).
   const bool gm_on = gm_drive_N_m_.x() != 0.0 || gm_drive_N_m_.y() != 0.0 || gm_drive_N_m_.z() != 0.0;
+  if (k % keep_every != 0) {  // no fix at this epoch: its Gauss-Markov step only
+    if (gm_on) {
+      double n_gm[3];
+      noise_->standard_normals(lane_, stream_base_ + 2, 3 * (k + 1), 3, n_gm);
+      for (int i = 0; i < 3; ++i) gm_error_N_m_(i) = gm_phi_ * gm_error_N_m_(i) + gm_drive_N_m_(i) * n_gm[i];
+    }
+    if (in_dropout(t_s)) ++dropped_;
+    return;
+  }
   const std::uint64_t streams[3] = {stream_base_ + 2, stream_base_ + 0, stream_base_ + 1};
   const std::uint64_t counters[3] = {3 * (k + 1), 3 * k, 3 * k};
   double n9[9] = {};

@@ -716,13 +716,14 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
     if (!nav_active[ui]) continue;
     const Vec3 p(x.at(kPx, i), x.at(kPy, i), x.at(kPz, i));
     const Vec3 v(x.at(kVx, i), x.at(kVy, i), x.at(kVz, i));
-    gnss[ui]->observe(t, p, v);
-    int& count = nav_fix_count[ui];
-    // Before the entry burn the filter may take one fix in `sparse_every` (by epoch, so the same
-    // fixes whatever the step): navigation.gnss_rate_before_entry_hz.
+    // Before the entry burn the receiver gives one fix in `sparse_every` (by epoch, so the same
+    // fixes whatever the step; navigation.gnss_rate_before_entry_hz), every fix from the step the
+    // burn starts: a receiver set to a lower output rate until then. (Until session 16 the rule was
+    // applied where a fix was delivered, and the receiver drew every epoch's fix: 2 % of the CPU.)
     const bool sparse = sparse_every > 1 && phase[ui] < MissionPhase::entry_burn;
-    while (count < kGnssMaxPendingFixes && gnss[ui]->poll(t, nav_fixes[ui][static_cast<std::size_t>(count)]))
-      if (!sparse || nav_fixes[ui][static_cast<std::size_t>(count)].epoch % sparse_every == 0) ++count;
+    gnss[ui]->observe(t, p, v, sparse ? sparse_every : 1);
+    int& count = nav_fix_count[ui];
+    while (count < kGnssMaxPendingFixes && gnss[ui]->poll(t, nav_fixes[ui][static_cast<std::size_t>(count)])) ++count;
     most_fixes = std::max(most_fixes, count);
   }
   for (int k = 0; k < most_fixes; ++k) {

@@ -101,6 +101,47 @@ TEST(GnssReceiver, AStepLongerThanTheEpochIntervalTakesTheLatestEpochWithItsOwnN
   }
 }
 
+TEST(GnssReceiver, KeepingOneEpochInTenGivesThoseEpochsFixesBitForBit) {
+  // keep_every = 10 at 10 Hz: a fix at epochs 0, 10, 20, ... only, each the fix the receiver gives
+  // for that epoch with keep_every = 1 (the same white noise and Gauss-Markov error), on 0.1 s and
+  // on 0.2 s steps; back to 1, a fix at every epoch again.
+  GnssConfig c;
+  c.latency_s = 0.0;
+  c.gm_sigma_north_east_m = 1.5;
+  c.gm_sigma_down_m = 3.0;
+  c.gm_tau_s = 2.0;
+  const HashNormalSource noise(43);
+  const EarthModel earth;
+  const Vec3 p_E = pad_point_E_m();
+  GnssReceiver all(c, earth, noise, 5, 0);
+  std::vector<GnssFix> by_epoch;
+  GnssFix fix;
+  for (int k = 0; k <= 40; ++k) {
+    all.observe(0.1 * k, p_E, Vec3::Zero());
+    ASSERT_TRUE(all.poll(0.1 * k, fix));
+    by_epoch.push_back(fix);
+  }
+  for (const int steps_per_obs : {1, 2}) {
+    GnssReceiver sparse(c, earth, noise, 5, 0);
+    std::vector<std::uint64_t> epochs;
+    for (int k = 0; k <= 40; k += steps_per_obs) {
+      sparse.observe(0.1 * k, p_E, Vec3::Zero(), 10);
+      while (sparse.poll(0.1 * k, fix)) {
+        epochs.push_back(fix.epoch);
+        const GnssFix& same = by_epoch[static_cast<std::size_t>(fix.epoch)];
+        EXPECT_EQ(fix.p_EBcm_E_m, same.p_EBcm_E_m) << fix.epoch;
+        EXPECT_EQ(fix.v_EBcm_E_mps, same.v_EBcm_E_mps) << fix.epoch;
+      }
+    }
+    EXPECT_EQ(epochs, (std::vector<std::uint64_t>{0, 10, 20, 30, 40})) << steps_per_obs;
+    EXPECT_EQ(sparse.gm_error_N_m(), all.gm_error_N_m()) << steps_per_obs;
+    sparse.observe(4.1, p_E, Vec3::Zero());
+    ASSERT_TRUE(sparse.poll(4.1, fix));
+    EXPECT_EQ(fix.epoch, 41u);
+  }
+  EXPECT_THROW(all.observe(4.1, p_E, Vec3::Zero(), 0), std::logic_error);
+}
+
 TEST(GnssReceiver, DropoutIntervalsSuppressFixesAndFixesResumeAfter) {
   GnssConfig c;
   c.latency_s = 0.0;
