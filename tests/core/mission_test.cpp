@@ -272,8 +272,8 @@ TEST(Mission, ThePredictorStepBarelyMovesTheNominalFlight) {
 
 TEST(Mission, StepWindowsStepCoarselyAndChangeTheLandingLittle) {
   // The drone-ship mission steps at 0.2 s from 0 s to 150 s (ascent), 0.1 s from 150 s to 200 s
-  // (MECO, flip), 0.2 s from 200 s to 395 s (coast), 0.1 s from 395 s to 504 s (entry burn,
-  // aerodynamic descent) and 0.04 s from 504 s to 522 s (the landing burn's first seconds)
+  // (MECO, flip), 0.2 s from 200 s to 395 s (coast), 0.1 s from 395 s to 514 s (entry burn,
+  // aerodynamic descent, the first ignitions) and 0.04 s from 514 s to 522 s (the landing burn)
   // (run.step_windows): 4 derivative evaluations saved per fine step skipped, and the flight lands
   // as before.
   const MissionConfig windowed = load_mission(source("data/missions/asds.toml"));
