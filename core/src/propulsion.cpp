@@ -41,6 +41,28 @@ EngineClusterConfig EngineClusterConfig::octaweb(const EngineConfig& engine, dou
   return c;
 }
 
+namespace {
+
+/// The run level over a step with an ignition switch at t_s: toward target_1 (the present
+/// command's) with tau_1 from s0 until t_s, where it is s_s (decay_1 = exp(-t_s / tau_1)), then
+/// toward target_2 (the other) with tau_2. Shared by the step mean and advance().
+struct SwitchLegs {
+  double target_1, tau_1, decay_1, s_s, target_2, tau_2;
+};
+
+SwitchLegs switch_legs(double s0, bool on, double t_s, double tau_up, double tau_down) {
+  SwitchLegs l;
+  l.target_1 = on ? 1.0 : 0.0;
+  l.target_2 = 1.0 - l.target_1;
+  l.tau_1 = l.target_1 > s0 ? tau_up : tau_down;
+  l.decay_1 = std::exp(-t_s / l.tau_1);
+  l.s_s = l.target_1 + (s0 - l.target_1) * l.decay_1;
+  l.tau_2 = l.target_2 > l.s_s ? tau_up : tau_down;
+  return l;
+}
+
+}  // namespace
+
 double rate_limited_lag_step(double y, double target, double tau_s, double rate_max, double dt_s) {
   // While |e| = |target - y| > rate_max tau the rate is saturated and e shrinks linearly; once
   // |e| <= rate_max tau the lag is linear and e decays as exp(-t / tau). t_lin is the time spent
@@ -343,13 +365,10 @@ void EngineCluster::run_level_mean_lanes(int e, double dt_s, int n, double* mean
   for (int i = 0; i < n; ++i) {
     if (!(sw[i] > 0.0 && sw[i] <= dt_s && failed[i] < 0.5)) continue;
     const double t_s = sw[i], s0 = run[i];
-    const double target_1 = on[i] > 0.5 ? 1.0 : 0.0, target_2 = 1.0 - target_1;
-    const double tau_1 = target_1 > s0 ? tau_up : tau_down;
-    const double d_1 = std::exp(-t_s / tau_1);
-    const double s_s = target_1 + (s0 - target_1) * d_1;
-    const double tau_2 = target_2 > s_s ? tau_up : tau_down;
-    const double integral = target_1 * t_s + (s0 - target_1) * tau_1 * (1.0 - d_1) + target_2 * (dt_s - t_s) +
-                            (s_s - target_2) * tau_2 * (1.0 - std::exp(-(dt_s - t_s) / tau_2));
+    const SwitchLegs l = switch_legs(s0, on[i] > 0.5, t_s, tau_up, tau_down);
+    const double integral = l.target_1 * t_s + (s0 - l.target_1) * l.tau_1 * (1.0 - l.decay_1) +
+                            l.target_2 * (dt_s - t_s) +
+                            (l.s_s - l.target_2) * l.tau_2 * (1.0 - std::exp(-(dt_s - t_s) / l.tau_2));
     out[i] = integral / dt_s;
   }
 }
@@ -375,12 +394,9 @@ void EngineCluster::advance(double dt_s) {
       if (!(sw[i] > 0.0)) continue;
       any_switch = true;
       if (sw[i] > dt_s) continue;
-      const double s0 = col(kRunLevel, e)[i], t_s = sw[i];
-      const double target_1 = cmd_on[i] > 0.5 ? 1.0 : 0.0, target_2 = 1.0 - target_1;
-      const double tau_1 = target_1 > s0 ? c.startup_time_constant_s : c.shutdown_time_constant_s;
-      const double s_s = target_1 + (s0 - target_1) * std::exp(-t_s / tau_1);
-      const double tau_2 = target_2 > s_s ? c.startup_time_constant_s : c.shutdown_time_constant_s;
-      end_run[i] = target_2 + (s_s - target_2) * std::exp(-(dt_s - t_s) / tau_2);
+      const SwitchLegs l = switch_legs(col(kRunLevel, e)[i], cmd_on[i] > 0.5, sw[i], c.startup_time_constant_s,
+                                       c.shutdown_time_constant_s);
+      end_run[i] = l.target_2 + (l.s_s - l.target_2) * std::exp(-(dt_s - sw[i]) / l.tau_2);
     }
     {
       const double* __restrict on = col(kCmdOn, e);

@@ -53,17 +53,23 @@ TEST(GnssReceiver, DeliversTenHertzFixesValidAtTheEpochAfterTheLatency) {
   EXPECT_EQ(rx.epochs(), 11u);
 }
 
+/// A receiver without latency whose position error has a Gauss-Markov part (1.5 m / 3 m, 2 s).
+GnssConfig gauss_markov_no_latency() {
+  GnssConfig c;
+  c.latency_s = 0.0;
+  c.gm_sigma_north_east_m = 1.5;
+  c.gm_sigma_down_m = 3.0;
+  c.gm_tau_s = 2.0;
+  return c;
+}
+
 TEST(GnssReceiver, AStepLongerThanTheEpochIntervalTakesTheLatestEpochWithItsOwnNoise) {
   // Observed every 0.3 s, a 10 Hz receiver gives one fix per step, that of the latest epoch (0.3,
   // 0.6, ... s: epochs 3, 6, ...), not the oldest unsampled one (it fell behind by two epochs per
   // step, and then gave a fix at every step of a later finer stretch until it caught up). Each
   // fix is the one the receiver gives for that epoch when observed every 0.1 s: the same white
   // noise, and the Gauss-Markov error advanced over the skipped epochs with their own draws.
-  GnssConfig c;
-  c.latency_s = 0.0;
-  c.gm_sigma_north_east_m = 1.5;
-  c.gm_sigma_down_m = 3.0;
-  c.gm_tau_s = 2.0;
+  const GnssConfig c = gauss_markov_no_latency();
   const HashNormalSource noise(41);
   const EarthModel earth;
   const Vec3 p_E = pad_point_E_m();
@@ -105,11 +111,7 @@ TEST(GnssReceiver, KeepingOneEpochInTenGivesThoseEpochsFixesBitForBit) {
   // keep_every = 10 at 10 Hz: a fix at epochs 0, 10, 20, ... only, each the fix the receiver gives
   // for that epoch with keep_every = 1 (the same white noise and Gauss-Markov error), on 0.1 s and
   // on 0.2 s steps; back to 1, a fix at every epoch again.
-  GnssConfig c;
-  c.latency_s = 0.0;
-  c.gm_sigma_north_east_m = 1.5;
-  c.gm_sigma_down_m = 3.0;
-  c.gm_tau_s = 2.0;
+  const GnssConfig c = gauss_markov_no_latency();
   const HashNormalSource noise(43);
   const EarthModel earth;
   const Vec3 p_E = pad_point_E_m();
