@@ -272,41 +272,14 @@ void EngineCluster::add_loads(const CgArrays& cg, const BodyLoadsView& out, doub
   }
 }
 
-void EngineCluster::lag_step_lanes(double* y, const double* command, const double* bias, double lo, double hi,
-                                   double tau_s, const double* tau_scale, double rate_max, double dt_s, int n) {
-  // rate_limited_lag_step in three passes so that exp runs as one vectorised Eigen call
-  // (glibc's exp does not vectorise without -ffast-math). With bias 0 and scale 1 the values are
-  // those of rate_limited_lag_step(y, clamp(command, lo, hi), tau_s, ...) bit for bit (x + 0 and
-  // tau_s * 1 are exact).
-  double* __restrict yy = y;
-  const double* __restrict cmd = command;
-  const double* __restrict b = bias != nullptr ? bias : scratch_.col(kZero);
-  const double* __restrict scale = tau_scale;
-  double* __restrict u = scratch_.col(kLagTarget);
-  double* __restrict ramp_e = scratch_.col(kLagError);
-  double* __restrict decay = scratch_.col(kLagDecay);
-#pragma omp simd
-  for (int i = 0; i < n; ++i) {
-    const double tau = tau_s * scale[i];
-    u[i] = std::min(std::max(cmd[i] + b[i], lo), hi);
-    const double e = u[i] - yy[i];
-    const double t_sat = std::max(0.0, (std::fabs(e) - rate_max * tau) / rate_max);
-    const double t_lin = std::min(t_sat, dt_s);
-    ramp_e[i] = e - std::copysign(rate_max * t_lin, e);
-    decay[i] = -(dt_s - t_lin) / tau;
-  }
-  Eigen::Map<Eigen::ArrayXd>(decay, n) = Eigen::Map<const Eigen::ArrayXd>(decay, n).exp();
-#pragma omp simd
-  for (int i = 0; i < n; ++i) yy[i] = u[i] - ramp_e[i] * decay[i];
-}
-
-void EngineCluster::lag_mean_lanes(const double* y, const double* command, const double* bias, double lo, double hi,
-                                   double tau_s, const double* tau_scale, double rate_max, double dt_s, int n,
-                                   double* mean) {
-  // The solution lag_step_lanes advances: a ramp at the rate limit for t_lin, y(t) = y0 +- r t,
-  // then u - e1 exp(-(t - t_lin) / tau) with e1 the error left after the ramp. Its integral over
-  // [0, dt]: t_lin (y0 +- r t_lin / 2) + (dt - t_lin) u - e1 tau (1 - exp(-(dt - t_lin) / tau)).
-  TOUCHDOWN_CHECK(dt_s > 0.0, dt_s);
+void EngineCluster::lag_prepare_lanes(const double* y, const double* command, const double* bias, double lo,
+                                      double hi, double tau_s, const double* tau_scale, double rate_max, double dt_s,
+                                      int n) {
+  // rate_limited_lag_step's segments over the step for lanes 0..n-1: the clamped target u, the
+  // time t_lin on the saturated ramp, the error left after it and its decay exp(-(dt - t_lin) /
+  // tau), the exp as one vectorised Eigen call (glibc's exp does not vectorise without
+  // -ffast-math). With bias 0 and scale 1 the values are those of rate_limited_lag_step(y,
+  // clamp(command, lo, hi), tau_s, ...) bit for bit (x + 0 and tau_s * 1 are exact).
   const double* __restrict yy = y;
   const double* __restrict cmd = command;
   const double* __restrict b = bias != nullptr ? bias : scratch_.col(kZero);
@@ -315,7 +288,6 @@ void EngineCluster::lag_mean_lanes(const double* y, const double* command, const
   double* __restrict ramp_e = scratch_.col(kLagError);
   double* __restrict decay = scratch_.col(kLagDecay);
   double* __restrict t_lin_s = scratch_.col(kLagTLin);
-  double* __restrict out = mean;
 #pragma omp simd
   for (int i = 0; i < n; ++i) {
     const double tau = tau_s * scale[i];
@@ -328,6 +300,34 @@ void EngineCluster::lag_mean_lanes(const double* y, const double* command, const
     decay[i] = -(dt_s - t_lin) / tau;
   }
   Eigen::Map<Eigen::ArrayXd>(decay, n) = Eigen::Map<const Eigen::ArrayXd>(decay, n).exp();
+}
+
+void EngineCluster::lag_step_lanes(double* y, const double* command, const double* bias, double lo, double hi,
+                                   double tau_s, const double* tau_scale, double rate_max, double dt_s, int n) {
+  lag_prepare_lanes(y, command, bias, lo, hi, tau_s, tau_scale, rate_max, dt_s, n);
+  double* __restrict yy = y;
+  const double* __restrict u = scratch_.col(kLagTarget);
+  const double* __restrict ramp_e = scratch_.col(kLagError);
+  const double* __restrict decay = scratch_.col(kLagDecay);
+#pragma omp simd
+  for (int i = 0; i < n; ++i) yy[i] = u[i] - ramp_e[i] * decay[i];
+}
+
+void EngineCluster::lag_mean_lanes(const double* y, const double* command, const double* bias, double lo, double hi,
+                                   double tau_s, const double* tau_scale, double rate_max, double dt_s, int n,
+                                   double* mean) {
+  // The solution lag_step_lanes advances: a ramp at the rate limit for t_lin, y(t) = y0 +- r t,
+  // then u - e1 exp(-(t - t_lin) / tau) with e1 the error left after the ramp. Its integral over
+  // [0, dt]: t_lin (y0 +- r t_lin / 2) + (dt - t_lin) u - e1 tau (1 - exp(-(dt - t_lin) / tau)).
+  TOUCHDOWN_CHECK(dt_s > 0.0, dt_s);
+  lag_prepare_lanes(y, command, bias, lo, hi, tau_s, tau_scale, rate_max, dt_s, n);
+  const double* __restrict yy = y;
+  const double* __restrict scale = tau_scale;
+  const double* __restrict u = scratch_.col(kLagTarget);
+  const double* __restrict ramp_e = scratch_.col(kLagError);
+  const double* __restrict decay = scratch_.col(kLagDecay);
+  const double* __restrict t_lin_s = scratch_.col(kLagTLin);
+  double* __restrict out = mean;
   const double inv_dt = 1.0 / dt_s;
 #pragma omp simd
   for (int i = 0; i < n; ++i) {

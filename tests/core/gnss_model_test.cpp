@@ -63,6 +63,19 @@ GnssConfig gauss_markov_no_latency() {
   return c;
 }
 
+/// The fixes of a 10 Hz receiver (no latency) observed at every epoch 0..last at p_E, at rest: one
+/// per epoch (the list stops short at an epoch without one).
+std::vector<GnssFix> fix_at_every_epoch(GnssReceiver& rx, const Vec3& p_E, int last) {
+  std::vector<GnssFix> fixes;
+  GnssFix fix;
+  for (int k = 0; k <= last; ++k) {
+    rx.observe(0.1 * k, p_E, Vec3::Zero());
+    if (!rx.poll(0.1 * k, fix)) break;
+    fixes.push_back(fix);
+  }
+  return fixes;
+}
+
 TEST(GnssReceiver, AStepLongerThanTheEpochIntervalTakesTheLatestEpochWithItsOwnNoise) {
   // Observed every 0.3 s, a 10 Hz receiver gives one fix per step, that of the latest epoch (0.3,
   // 0.6, ... s: epochs 3, 6, ...), not the oldest unsampled one (it fell behind by two epochs per
@@ -74,13 +87,9 @@ TEST(GnssReceiver, AStepLongerThanTheEpochIntervalTakesTheLatestEpochWithItsOwnN
   const EarthModel earth;
   const Vec3 p_E = pad_point_E_m();
   GnssReceiver fine(c, earth, noise, 3, 0), coarse(c, earth, noise, 3, 0);
-  std::vector<GnssFix> by_epoch;
+  const std::vector<GnssFix> by_epoch = fix_at_every_epoch(fine, p_E, 30);
+  ASSERT_EQ(by_epoch.size(), 31u);
   GnssFix fix;
-  for (int k = 0; k <= 30; ++k) {
-    fine.observe(0.1 * k, p_E, Vec3::Zero());
-    ASSERT_TRUE(fine.poll(0.1 * k, fix));
-    by_epoch.push_back(fix);
-  }
   int n = 0;
   for (int k = 1; k <= 10; ++k) {
     const double t = 0.3 * k;
@@ -116,13 +125,9 @@ TEST(GnssReceiver, KeepingOneEpochInTenGivesThoseEpochsFixesBitForBit) {
   const EarthModel earth;
   const Vec3 p_E = pad_point_E_m();
   GnssReceiver all(c, earth, noise, 5, 0);
-  std::vector<GnssFix> by_epoch;
+  const std::vector<GnssFix> by_epoch = fix_at_every_epoch(all, p_E, 40);
+  ASSERT_EQ(by_epoch.size(), 41u);
   GnssFix fix;
-  for (int k = 0; k <= 40; ++k) {
-    all.observe(0.1 * k, p_E, Vec3::Zero());
-    ASSERT_TRUE(all.poll(0.1 * k, fix));
-    by_epoch.push_back(fix);
-  }
   for (const int steps_per_obs : {1, 2}) {
     GnssReceiver sparse(c, earth, noise, 5, 0);
     std::vector<std::uint64_t> epochs;

@@ -248,6 +248,10 @@ class EngineCluster {
   /// 0..n-1, vectorised; `bias` may be null (no bias).
   void lag_step_lanes(double* y, const double* command, const double* bias, double lo, double hi, double tau_s,
                       const double* tau_scale, double rate_max, double dt_s, int n);
+  /// The step's segments of that solution into scratch (kLagTarget, kLagTLin, kLagError and the
+  /// decay kLagDecay), shared by lag_step_lanes and lag_mean_lanes.
+  void lag_prepare_lanes(const double* y, const double* command, const double* bias, double lo, double hi,
+                         double tau_s, const double* tau_scale, double rate_max, double dt_s, int n);
   /// mean[i] <- the mean over [0, dt_s] (dt_s > 0) of the solution lag_step_lanes advances, from
   /// y[i] under the same command; y is not changed.
   void lag_mean_lanes(const double* y, const double* command, const double* bias, double lo, double hi,
