@@ -246,6 +246,10 @@ struct MissionBatch::Impl {
   std::vector<Vec3> rcs_moments_scratch;
   std::vector<int> all_engines;        ///< 0 .. n_engines - 1
   std::vector<double> lowest_tip_m;    ///< per lane: lowest leg tip above the nominal deck plane, this step
+  std::vector<double> truth_alt_m;     ///< per lane: geodetic altitude of the true CG, this step (check_end)
+  /// Per lane, this GNC step: the geodesy of the navigation estimate's position (sin/cos of latitude
+  /// and longitude, altitude) and US76 there, for gnc_lane (geodesy_and_air_lanes()).
+  std::vector<double> est_sl, est_cl, est_so, est_co, est_alt, est_temp_k, est_pres_pa, est_rho, est_a_sound;
   // Engine-first drag area C_A(Mach, 180 deg) S of the body from the aero table, on a Mach grid
   // (impact predictor).
   double drag_mach_step = 0.1;
@@ -303,6 +307,11 @@ struct MissionBatch::Impl {
   void sense_and_navigate(double t, double h, int substeps);
   void gnc(double t, double h_gnc);
   void gnc_lane(int i, double t, double h_gnc);
+  /// est_* for lanes [0, n): the navigation estimates' geodesy and US76 in one vectorised pass (the
+  /// same inline functions gnc_lane called lane by lane until session 17, the same values).
+  void geodesy_and_air_lanes();
+  /// truth_alt_m for lanes [0, n) from the true state (vectorised).
+  void truth_altitude_lanes();
   /// RCS phase plane toward body direction d_B (roll axis only: rate damping), for a GNC step h_gnc.
   void rcs_phase_plane(int i, const Vec3& d_B, bool roll_only, const Vec3& w_B, double h_gnc);
   void rcs_pitch_yaw_assist(int i, double excess_y_nm, double excess_z_nm);
@@ -451,7 +460,8 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   for (auto* a : {&dir_x, &dir_y, &dir_z, &roll_err, &w_x, &w_y, &w_z, &i_xx, &i_yy, &i_zz, &stiffness, &max_yz, &max_x,
                   &int_y, &int_z, &mom_x, &mom_y, &mom_z, &err_angle, &wn, &eng_mx, &eng_my, &eng_mz, &fin_mx, &fin_my,
                   &fin_mz, &p_amb, &fin_auth_yz, &fin_auth_x, &ff_x, &ff_y, &ff_z, &eng_auth_yz, &cone_rad, &lateral_cmd,
-                  &fin_auth_new_yz, &fin_auth_new_x})
+                  &fin_auth_new_yz, &fin_auth_new_x, &truth_alt_m, &est_sl, &est_cl, &est_so, &est_co, &est_alt,
+                  &est_temp_k, &est_pres_pa, &est_rho, &est_a_sound})
     a->assign(unp, 0.0);
   fin_auth_due.assign(unp, 0);
   stiffness_per_pa.assign(unp, kNaN);
@@ -1060,8 +1070,7 @@ void MissionBatch::Impl::check_end(int i, double t) {
     const Vec3 cg(dyn->cg_B_m(0)[i], dyn->cg_B_m(1)[i], dyn->cg_B_m(2)[i]);
     const LandingLegConfig& legs = *m.vehicle().landing_legs;
     const double lowest = lowest_tip_m[ui];
-    double sl, cl, so, co, alt;
-    fast_geodetic(ellipsoid, p.x(), p.y(), p.z(), sl, cl, so, co, alt);
+    const double alt = truth_alt_m[ui];  // truth_altitude_lanes(), this step
     // Near the target the deck plane decides (leg tips); anywhere else the ground is the ellipsoid
     // at the target's height (the tangent plane G leaves the surface by d^2 / 2R far away).
     const Vec3 p_G_lane = R_EG.transpose() * (p - p_deck_E[ui]);
@@ -1226,6 +1235,7 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
     const std::size_t ui = static_cast<std::size_t>(i);
     if (!fins_active[ui]) fin_auth_yz[ui] = fin_auth_x[ui] = 0.0;
   }
+  geodesy_and_air_lanes();
   for (int i = 0; i < n; ++i) gnc_lane(i, t, h_gnc);
   const std::size_t un = static_cast<std::size_t>(n);
   AttitudeControlInputs ain{dir_x.data(), dir_y.data(), dir_z.data(), roll_err.data(), w_x.data(), w_y.data(),
@@ -1282,6 +1292,50 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
     for (int i = 0; i < np; ++i)
       if (!fins_active[static_cast<std::size_t>(i)])
         for (int f = 0; f < n_fins; ++f) fins->deflection_command_rad(f)[i] = 0.0;
+  }
+}
+
+void MissionBatch::Impl::geodesy_and_air_lanes() {
+  double* __restrict px = est_temp_k.data();  // positions gathered into the outputs' arrays first
+  double* __restrict py = est_pres_pa.data();
+  double* __restrict pz = est_rho.data();
+  for (int i = 0; i < n; ++i) {
+    const Vec3& p = nav->estimate(i).p_EBcm_E_m;
+    px[i] = p.x();
+    py[i] = p.y();
+    pz[i] = p.z();
+  }
+  const FastEllipsoid el = ellipsoid;
+  const Us76TableView atm = us76_table().view();
+  double* __restrict sl = est_sl.data();
+  double* __restrict cl = est_cl.data();
+  double* __restrict so = est_so.data();
+  double* __restrict co = est_co.data();
+  double* __restrict alt = est_alt.data();
+  double* __restrict a_sound = est_a_sound.data();
+#pragma omp simd
+  for (int i = 0; i < n; ++i) {
+    fast_geodetic(el, px[i], py[i], pz[i], sl[i], cl[i], so[i], co[i], alt[i]);
+    const double h = alt[i] < kUs76MinAltitude_m ? kUs76MinAltitude_m : (kUs76MaxAltitude_m < alt[i] ? kUs76MaxAltitude_m : alt[i]);
+    double temp_k, pres_pa, rho, a;
+    atm.eval(h, temp_k, pres_pa, rho, a);
+    px[i] = temp_k;
+    py[i] = pres_pa;
+    pz[i] = rho;
+    a_sound[i] = a;
+  }
+}
+
+void MissionBatch::Impl::truth_altitude_lanes() {
+  const FastEllipsoid el = ellipsoid;
+  const double* __restrict px = x.col(kPx);
+  const double* __restrict py = x.col(kPy);
+  const double* __restrict pz = x.col(kPz);
+  double* __restrict alt = truth_alt_m.data();
+#pragma omp simd
+  for (int i = 0; i < n; ++i) {
+    double sl, cl, so, co;
+    fast_geodetic(el, px[i], py[i], pz[i], sl, cl, so, co, alt[i]);
   }
 }
 
@@ -1369,13 +1423,13 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
   const Mat3 R_EB = est.q_EB.normalized().toRotationMatrix();
   const Mat3 R_BE = R_EB.transpose();
   const Vec3 w_B = est.w_IB_B_radps;
-  double sl, cl, so, co, alt;
-  fast_geodetic(ellipsoid, p.x(), p.y(), p.z(), sl, cl, so, co, alt);
+  // Geodesy and US76 at p: computed for all lanes at once by gnc() (geodesy_and_air_lanes).
+  const double sl = est_sl[ui], cl = est_cl[ui], so = est_so[ui], co = est_co[ui], alt = est_alt[ui];
   const Vec3 up_E(cl * co, cl * so, sl);
   const Vec3 north_E(-sl * co, -sl * so, cl);
   const Vec3 east_E(-so, co, 0.0);
-  double temp_k, pres_pa, rho, a_sound;
-  us76_table().view().eval(std::clamp(alt, kUs76MinAltitude_m, kUs76MaxAltitude_m), temp_k, pres_pa, rho, a_sound);
+  double pres_pa = est_pres_pa[ui], rho = est_rho[ui];
+  const double a_sound = est_a_sound[ui];
   if (m.environment.atmosphere == AtmosphereChoice::vacuum) rho = pres_pa = 0.0;
   const double speed = v.norm();
   const double qbar = 0.5 * rho * speed * speed;
@@ -2292,6 +2346,7 @@ void MissionBatch::run() {
       lowest_tip_heights(*s.m.vehicle().landing_legs, s.m.deck, PadFrame{s.p_target_E, s.R_EG.transpose()}, xv,
                          CgArrays{s.dyn->cg_B_m(0), s.dyn->cg_B_m(1), s.dyn->cg_B_m(2)}, s.lowest_tip_m.data(), s.n);
     }
+    s.truth_altitude_lanes();
     for (int i = 0; i < s.n; ++i) {
       const bool was_running = s.phase[static_cast<std::size_t>(i)] != MissionPhase::finished;
       s.check_end(i, t_next);

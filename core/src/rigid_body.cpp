@@ -189,11 +189,16 @@ void RigidBodyDynamics::derivative(double /*t_s*/, const StateView& x, const Sta
   double* __restrict wind_e = wind_.col(1);
   double* __restrict wind_d = wind_.col(2);
   // Wind is a table lookup by altitude with a search: done in its own (scalar) pass, only when
-  // there is wind, so that the loops below stay branch-free.
+  // there is wind, so that the loops below stay branch-free. The altitudes come first, in a
+  // vectorised loop (into the wind's north column, overwritten by the lookup).
   if (!calm_) {
+#pragma omp simd
     for (int i = 0; i < n; ++i) {
-      double sl, cl, so, co, h;
-      fast_geodetic(el, px[i], py[i], pz[i], sl, cl, so, co, h);
+      double sl, cl, so, co;
+      fast_geodetic(el, px[i], py[i], pz[i], sl, cl, so, co, wind_n[i]);
+    }
+    for (int i = 0; i < n; ++i) {
+      const double h = wind_n[i];
       const Eigen::Vector3d w = lane_wind_.empty() ? model_.wind.at(h) : lane_wind_[static_cast<std::size_t>(i)].at(h);
       wind_n[i] = w.x();
       wind_e[i] = w.y();
