@@ -219,9 +219,13 @@ void GridFins::advance(double dt_s) {
   for (int k = 0; k < n_fins(); ++k) {
     const double* __restrict u = col(kCommand, k);
     double* __restrict d = col(kDeflection, k);
-    // tau * 1.0 is exact: default lanes give the values of the unscaled lag bit for bit.
-    for (int i = 0; i < n; ++i)
-      d[i] = rate_limited_lag_step(d[i], std::clamp(u[i], -dmax, dmax), tau * tau_scale[i], rate, dt_s);
+    // tau * 1.0 is exact: default lanes give the values of the unscaled lag bit for bit. A fin at
+    // rest with a zero command (stowed, or a finished lane) stays there without the exp: the lag
+    // step returns its target exactly then, signed zeros included.
+    for (int i = 0; i < n; ++i) {
+      const double target = std::clamp(u[i], -dmax, dmax);
+      d[i] = d[i] == 0.0 && target == 0.0 ? target : rate_limited_lag_step(d[i], target, tau * tau_scale[i], rate, dt_s);
+    }
   }
 }
 

@@ -1074,11 +1074,12 @@ void MissionBatch::Impl::check_end(int i, double t) {
     // Near the target the deck plane decides (leg tips); anywhere else the ground is the ellipsoid
     // at the target's height (the tangent plane G leaves the surface by d^2 / 2R far away).
     const Vec3 p_G_lane = R_EG.transpose() * (p - p_deck_E[ui]);
-    const double d_h = std::hypot(p_G_lane.x(), p_G_lane.y());
+    // Near the target: within 5 km horizontally (squared: no hypot per lane and step).
+    const bool near = p_G_lane.x() * p_G_lane.x() + p_G_lane.y() * p_G_lane.y() < 5000.0 * 5000.0;
     const bool descending_phase = phase[ui] >= MissionPhase::meco_coast;
     const double below_cg_m = cg.x() - legs.tip_x_m;
-    if ((descending_phase && d_h < 5000.0 && lowest <= 0.0) || alt - below_cg_m <= m.target.alt_m - 1.0 ||
-        (descending_phase && d_h >= 5000.0 && alt - below_cg_m <= m.target.alt_m)) {
+    if ((descending_phase && near && lowest <= 0.0) || alt - below_cg_m <= m.target.alt_m - 1.0 ||
+        (descending_phase && !near && alt - below_cg_m <= m.target.alt_m)) {
       const PadFrame pad{p_deck_E[ui], R_EG.transpose()};
       Mat3 inertia;
       inertia << dyn->inertia_ref_kgm2(kIxx)[i], dyn->inertia_ref_kgm2(kIxy)[i], dyn->inertia_ref_kgm2(kIxz)[i],
