@@ -6,17 +6,22 @@
 //   2. nanoseconds per vehicle per derivative evaluation for the whole mission step (dynamics,
 //      effectors, sensors, navigation filter, GNC: everything a lane costs, divided by its RK4
 //      derivative evaluations), one thread, one chunk;
-//   3. batch vs one flight at a time on one core: the same runs as one chunk and as batches of
-//      one lane (thread CPU time), and whether their records are identical;
+//   3. batch vs one flight at a time on one core: the same runs as one chunk of the campaign
+//      runner's default size (RunnerOptions::chunk_lanes, 128: the batch a campaign flies) and as
+//      batches of one lane (thread CPU time), and whether their records are identical. Until
+//      session 17 the batch was 8 lanes, whose per-step costs are shared by 8 lanes instead of
+//      the campaign's 128 (798 against 637 ns per evaluation): the same build read 4.35x with 8
+//      lanes and 5.3-5.7x with 128;
 //   4. 2 threads vs 1 on the same runs (wall time);
 //   5. peak resident memory of a campaign process for two run counts (summary output only) on the
 //      short test mission, to show that it does not grow with the run count;
 //   6. the cost of one sensor-noise normal (RunNormalSource: Philox4x64-10 block + inverse CDF),
 //      which the IMU and GNSS models draw 12 times per lane per mission step and 9 per GNSS epoch,
 //      one at a time and in the IMU's four-triad batches (the same values).
-// Options: --runs N (default 128: with fewer, the two threads' last chunks end unequally and item 4
-// measures that), --alone K (runs for item 3, default 8), --rss-runs A,B (default 400,1600),
-// --campaign FILE.
+// Options: --runs N (default 512: two chunks per thread; with fewer, the two threads' last chunks
+// end unequally and item 4 measures that: 1.76x at 256 runs where 512 gave 1.84-1.91x), --alone K
+// (runs for item 3, default the runner's chunk size; flown alone they take about 55 ms each),
+// --rss-runs A,B (default 400,1600), --campaign FILE.
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -93,7 +98,7 @@ double child_peak_rss_mib(const std::string& campaign_file, std::uint64_t n_runs
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::uint64_t n_runs = 128, n_alone = 8, rss_a = 400, rss_b = 1600;
+  std::uint64_t n_runs = 512, n_alone = tc::RunnerOptions{}.chunk_lanes, rss_a = 400, rss_b = 1600;
   std::string campaign_file = std::string(TOUCHDOWN_SOURCE_DIR) + "/data/campaigns/default.toml";
   const std::string short_campaign = std::string(TOUCHDOWN_SOURCE_DIR) + "/tests/data/campaigns/short.toml";
   for (int i = 1; i + 1 < argc; i += 2) {
