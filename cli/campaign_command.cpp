@@ -27,6 +27,7 @@ struct CampaignCommandOptions {
   std::optional<std::uint64_t> ci_check_runs;
   std::string trajectories;
   std::optional<double> decimate_hz;
+  std::string mission;
   std::string progress = "auto";
   bool no_sync = false;
   std::string command_line;
@@ -59,6 +60,7 @@ int run_campaign_command(const CampaignCommandOptions& o) {
   overrides.until_ci = o.until_ci;
   overrides.ci_check_runs = o.ci_check_runs;
   overrides.decimate_hz = o.decimate_hz;
+  if (!o.mission.empty()) overrides.mission_file = o.mission;
   if (!o.trajectories.empty()) overrides.trajectories = campaigns::parse_trajectory_selection(o.trajectories, "--trajectories");
   campaigns::RunnerOptions options;
   options.output = o.output;
@@ -128,6 +130,8 @@ void add_campaign_command(CLI::App& root, Registry& registry) {
   app->add_option("--trajectories", options->trajectories, "decimated trajectories: none, sample:K (runs 0..K-1) or all");
   app->add_option("--decimate-hz", options->decimate_hz, "trajectory rate [Hz] (overrides output.decimate_hz)")
       ->check(finite_number());
+  app->add_option("--mission", options->mission,
+                  "fly the campaign's dispersions on this mission TOML instead of the one its 'mission' key names");
   app->add_option("--progress", options->progress, "auto (bar on a terminal, log lines otherwise), bar, log or quiet");
   app->add_flag("--no-sync", options->no_sync, "do not fsync each committed chunk (kill -9 safety is kept)");
   registry.emplace_back(app, [options, app] {

@@ -322,6 +322,7 @@ campaigns::Campaign campaign_of_results(const ResultsReader& reader, const std::
     if (const std::string u = setting_of(meta, "until_ci"); !u.empty() && u != "none") overrides.until_ci = std::stod(u);
     if (const std::string r = setting_of(meta, "ci_check_runs"); !r.empty() && r != "none")
       overrides.ci_check_runs = std::stoull(r);
+    if (const std::string mf = setting_of(meta, "mission_file"); !mf.empty()) overrides.mission_file = mf;
   } catch (const std::exception& e) {
     throw InputError(file + ":/settings: cannot read the campaign settings: " + e.what());
   }

@@ -349,17 +349,28 @@ Campaign load_mission_campaign(const fs::path& campaign_file, const CampaignOver
     if (auto m = root["mission"].value<std::string>()) mission_key = *m;
   } catch (const toml::parse_error&) {
   }
-  if (!mission_key) {
-    parse_campaign(text, file, fallback_registry(), base_dir);  // throws, listing the file's problems
-    throw InputError(file + ": mission: missing (the base mission file, e.g. mission = \"../missions/asds.toml\")");
-  }
-  fs::path mission_path(*mission_key);
-  if (mission_path.is_relative()) mission_path = base_dir / mission_path;
   Campaign c;
-  try {
-    c.mission = core::load_mission(mission_path);
-  } catch (const InputError& e) {
-    throw InputError(file + ": mission = \"" + *mission_key + "\": " + e.what());
+  if (overrides.mission_file) {
+    // The command line's mission replaces the file's (which may then be absent).
+    if (overrides.mission_file->empty()) throw InputError("--mission: empty path (expected a mission TOML file)");
+    try {
+      c.mission = core::load_mission(*overrides.mission_file);
+    } catch (const InputError& e) {
+      throw InputError("--mission " + *overrides.mission_file + ": " + e.what());
+    }
+    c.mission_override = overrides.mission_file;
+  } else {
+    if (!mission_key) {
+      parse_campaign(text, file, fallback_registry(), base_dir);  // throws, listing the file's problems
+      throw InputError(file + ": mission: missing (the base mission file, e.g. mission = \"../missions/asds.toml\")");
+    }
+    fs::path mission_path(*mission_key);
+    if (mission_path.is_relative()) mission_path = base_dir / mission_path;
+    try {
+      c.mission = core::load_mission(mission_path);
+    } catch (const InputError& e) {
+      throw InputError(file + ": mission = \"" + *mission_key + "\": " + e.what());
+    }
   }
   c.spec = parse_campaign(text, file, mission_parameter_registry(c.mission), base_dir);
 
@@ -453,6 +464,8 @@ ResultsMetadata campaign_results_metadata(const Campaign& c, ShardSpec shard,
                 {"ci_check_runs", c.until_ci ? std::to_string(c.ci_check_runs) : std::string("none")},
                 {"grid_fin_db_sha256", c.grid_fin_db_sha256.empty() ? std::string("none") : c.grid_fin_db_sha256},
                 {"shard_scheme", "i % shard_count == shard_index"}};
+  // Only when given: files of campaigns flown on their own mission keep the settings they had.
+  if (c.mission_override) m.settings.emplace_back("mission_file", *c.mission_override);
   m.notes = std::move(notes);
   m.notes.emplace_back("campaign_file", c.spec.source_file);
   m.notes.emplace_back("mission_file", c.mission.source_file);

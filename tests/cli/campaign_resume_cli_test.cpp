@@ -37,6 +37,49 @@ TEST_F(CampaignCli, ShardFilesMergedEqualTheSingleRun) {
   EXPECT_THAT(bad.err, HasSubstr("runs are in no input"));
 }
 
+TEST_F(CampaignCli, AMissionOnTheCommandLineReplacesTheCampaignsAndResumeAndReplayKeepIt) {
+  // The campaign's dispersions flown on another mission (here the test mission cut at 6 s instead
+  // of 8 s, its vehicle path made absolute for the copy's folder): recorded as the setting
+  // mission_file with the mission's text, so that --resume without it is refused, and replay
+  // rebuilds the campaign with it.
+  std::string text = read(kMission);
+  const std::string vehicle_key = "vehicle = \"../../../data/vehicles/booster.toml\"";
+  const std::string limit_key = "max_time_s = 8.0";
+  ASSERT_NE(text.find(vehicle_key), std::string::npos);
+  ASSERT_NE(text.find(limit_key), std::string::npos);
+  text.replace(text.find(vehicle_key), vehicle_key.size(),
+               "vehicle = \"" + std::string(TOUCHDOWN_SOURCE_DIR) + "/data/vehicles/booster.toml\"");
+  text.replace(text.find(limit_key), limit_key.size(), "max_time_s = 6.0");
+  const fs::path other = write("other_mission.toml", text);
+  const std::string flags = " --threads 1 --chunk-lanes 3" + std::string(kQuiet);
+  const Result cut = run("campaign " + kCampaign + " --mission " + other.string() + " -o " + path("m.h5") + flags,
+                         "TOUCHDOWN_TEST_RAISE_AFTER_CHUNKS=1:2");
+  ASSERT_EQ(cut.exit_code, 130) << cut.err;
+  {
+    const tc::ResultsReader r = tc::ResultsReader::open(path("m.h5"));
+    EXPECT_EQ(r.metadata().mission_toml, text);
+    bool recorded = false;
+    for (const auto& [key, value] : r.metadata().settings) recorded = recorded || (key == "mission_file" && value == other.string());
+    EXPECT_TRUE(recorded);
+    const std::vector<double> t_end = r.float64("t_end_s", tc::RowOrder::by_run);
+    for (double t : t_end) EXPECT_LE(t, 6.0 + 1e-9);  // the other mission's limit, not the campaign's
+  }
+  const Result without = run("campaign " + kCampaign + " -o " + path("m.h5") + " --resume" + flags);
+  EXPECT_EQ(without.exit_code, 2);
+  EXPECT_THAT(without.err, HasSubstr("mission TOML differs"));
+  EXPECT_THAT(without.err, HasSubstr("mission_file=" + other.string()));
+  const Result with = run("campaign " + kCampaign + " --mission " + other.string() + " -o " + path("m.h5") + " --resume" + flags);
+  ASSERT_EQ(with.exit_code, 0) << with.err;
+  ASSERT_EQ(run("campaign " + kCampaign + " --mission " + other.string() + " -o " + path("whole.h5") + kQuiet).exit_code, 0);
+  EXPECT_EQ(contents(path("whole.h5")), contents(path("m.h5")));
+  const Result replay = run("replay " + path("m.h5") + " --campaign " + kCampaign + " --run 1 -o " + path("replay"));
+  ASSERT_EQ(replay.exit_code, 0) << replay.err;
+  EXPECT_THAT(replay.out, HasSubstr("reproduced exactly"));
+  const Result missing = run("campaign " + kCampaign + " --mission " + path("nope.toml") + " -o " + path("n.h5") + kQuiet);
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_THAT(missing.err, HasSubstr("--mission " + path("nope.toml")));
+}
+
 TEST_F(CampaignCli, CtrlCStopsCleanlyAndResumeCompletesIdentically) {
   ASSERT_EQ(run("campaign " + kCampaign + " -o " + path("full.h5") + kQuiet).exit_code, 0);
   // SIGINT (2) after the first committed 3-lane chunk, through the real signal handler.

@@ -101,6 +101,11 @@ struct CampaignOverrides {
   std::optional<double> decimate_hz;                   ///< [Hz] --decimate-hz (> 0)
   std::optional<double> until_ci;                      ///< --until-ci width, in (0, 1)
   std::optional<std::uint64_t> ci_check_runs;          ///< --ci-check-runs (>= 1; default kCiCheckRuns)
+  /// --mission: fly the campaign's dispersions on this mission file instead of the one its
+  /// `mission` key names (a relative path is taken from the working directory, as on a command
+  /// line). Recorded in the results file's settings as `mission_file`, so that --resume and
+  /// replay rebuild the same campaign.
+  std::optional<std::string> mission_file;
 };
 
 /// A campaign bound to its mission, with the effective settings (file values with the overrides
@@ -117,6 +122,7 @@ struct Campaign {
   std::shared_ptr<const MissionDispersions> dispersions;
   std::string aero_db_sha256;      ///< SHA-256 of the vehicle's aero database source file
   std::string grid_fin_db_sha256;  ///< SHA-256 of the grid-fin table source file ("" without)
+  std::optional<std::string> mission_override;  ///< CampaignOverrides::mission_file, as given
 };
 
 /// Loads a campaign file and its mission: reads the campaign's `mission` key, loads the mission
