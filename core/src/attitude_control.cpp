@@ -81,6 +81,14 @@ namespace {
 constexpr double kRcsPulseThresholdFraction = 0.6;
 }  // namespace
 
+RcsPhasePlane rcs_phase_plane_for_axis(const RcsPhasePlane& p, double theta_axis_rad, double theta_y_rad,
+                                       double theta_z_rad, double min_share) {
+  RcsPhasePlane a = p;
+  const double turn = std::hypot(theta_y_rad, theta_z_rad);
+  if (turn > 0.0) a.slew_rate_max_radps *= std::max(std::fabs(theta_axis_rad) / turn, min_share);
+  return a;
+}
+
 int rcs_phase_plane_sign(const RcsPhasePlane& p, double theta_rad, double w_radps, double alpha_radps2, double pulse_s) {
   const double excess = std::fabs(theta_rad) - p.deadband_rad;
   double w_cmd = 0.0;

@@ -1154,6 +1154,10 @@ void MissionBatch::Impl::rcs_phase_plane(int i, const Vec3& d_B, bool roll_only,
                          cc.braking_fraction};
   // The shortest pulse: a step, at least the minimum on-time (the RCS fires whole steps).
   const double pulse_s = std::max(h_gnc, rc.min_on_time_s);
+  // The slew-rate limit applies to the pitch/yaw rate vector, not to each axis
+  // (rcs_phase_plane_for_axis): a flip of a booster the ascent left rolled is a turn about a
+  // diagonal body axis, which per-axis limits made at sqrt(2) times the slew rate with twice the
+  // nitrogen (session 17: dispersed RTLS runs ran out of it).
   Vec3 torque_sign = Vec3::Zero();
   for (int a = 0; a < 3; ++a) {
     if (roll_only && a != 0) continue;
@@ -1163,7 +1167,8 @@ void MissionBatch::Impl::rcs_phase_plane(int i, const Vec3& d_B, bool roll_only,
       if (mj[a] > 0.5 * max_axis[a]) torque += mj[a];
     }
     const double alpha = inertia[a] > 0.0 ? torque / inertia[a] : 0.0;
-    torque_sign[a] = rcs_phase_plane_sign(pp, theta[a], w_B[a], alpha, pulse_s);
+    const RcsPhasePlane pa = a == 0 ? pp : rcs_phase_plane_for_axis(pp, theta[a], theta.y(), theta.z());
+    torque_sign[a] = rcs_phase_plane_sign(pa, theta[a], w_B[a], alpha, pulse_s);
   }
   // Thruster selection: fire j when its moment, normalised per axis by the largest available,
   // points along the wanted torque signs (each fired thruster helps; cross terms cancel in pairs).

@@ -255,6 +255,56 @@ TEST(RcsPhasePlane, TheBrakingCurveEndsA180DegreeSlewWithoutOvershoot) {
   EXPECT_LT(braked.firing_s, 20.0);
 }
 
+/// A pitch/yaw turn under the per-axis phase planes, the axes independent (rotation-vector
+/// components, each with angular acceleration alpha when firing), decided every h_s: with
+/// `vector_limit` each axis's plane is rcs_phase_plane_for_axis of the present errors, else `p`.
+struct TurnRun {
+  double theta_y_rad, theta_z_rad, firing_s = 0, max_rate_radps = 0;
+};
+TurnRun run_turn(const RcsPhasePlane& p, double theta_y0_rad, double theta_z0_rad, double alpha_radps2, double h_s,
+                 double duration_s, bool vector_limit) {
+  TurnRun r{theta_y0_rad, theta_z0_rad};
+  double w[2] = {0.0, 0.0};
+  for (double t = 0; t < duration_s; t += h_s) {
+    double* theta[2] = {&r.theta_y_rad, &r.theta_z_rad};
+    int s[2];
+    for (int a = 0; a < 2; ++a) {
+      const RcsPhasePlane pa = vector_limit ? rcs_phase_plane_for_axis(p, *theta[a], r.theta_y_rad, r.theta_z_rad) : p;
+      s[a] = rcs_phase_plane_sign(pa, *theta[a], w[a], alpha_radps2, h_s);
+    }
+    for (int a = 0; a < 2; ++a) {
+      if (s[a] != 0) r.firing_s += h_s;
+      const double acc = s[a] * alpha_radps2;
+      *theta[a] -= w[a] * h_s + 0.5 * acc * h_s * h_s;
+      w[a] += acc * h_s;
+    }
+    r.max_rate_radps = std::max(r.max_rate_radps, std::hypot(w[0], w[1]));
+  }
+  return r;
+}
+
+TEST(RcsPhasePlane, ATurnAboutADiagonalBodyAxisIsMadeAtTheSlewRate) {
+  // The flip (170 deg, 1 deg/s^2 per axis, 8 deg/s, 10 Hz) about pitch alone and about the
+  // diagonal of pitch and yaw (a booster the ascent left rolled by 45 deg). With the limit on the
+  // rate vector the diagonal turn stays at the slew rate and fires both axes for about sqrt(2)
+  // times the single-axis time; limited per axis (the mission until session 17) it turned at
+  // sqrt(2) times the slew rate and fired for twice the time (the nitrogen of dispersed RTLS runs).
+  // When written: 15.6 s of firing at 7.8 deg/s about pitch; 21.6 s at 7.6 deg/s about the
+  // diagonal; 31.2 s at 11.0 deg/s about the diagonal with per-axis limits.
+  const RcsPhasePlane p;
+  const double alpha = 1.0 * kDeg, turn = 170.0 * kDeg, d = turn / std::sqrt(2.0);
+  const TurnRun single = run_turn(p, turn, 0.0, alpha, 0.1, 80.0, true);
+  const TurnRun diagonal = run_turn(p, d, d, alpha, 0.1, 80.0, true);
+  const TurnRun per_axis = run_turn(p, d, d, alpha, 0.1, 80.0, false);
+  for (const TurnRun* r : {&single, &diagonal, &per_axis})  // each axis ends in its deadband (2 deg)
+    EXPECT_LT(std::max(std::fabs(r->theta_y_rad), std::fabs(r->theta_z_rad)), 3.0 * kDeg);
+  EXPECT_LT(single.max_rate_radps, 1.01 * p.slew_rate_max_radps);
+  EXPECT_LT(diagonal.max_rate_radps, 1.05 * p.slew_rate_max_radps);
+  EXPECT_LT(diagonal.firing_s, 1.6 * single.firing_s);
+  EXPECT_GT(per_axis.max_rate_radps, 1.35 * p.slew_rate_max_radps);
+  EXPECT_GT(per_axis.firing_s, 1.8 * single.firing_s);
+}
+
 TEST(RcsPhasePlane, APulseLargerThanTwiceTheRateDeadbandDoesNotChatterAcrossIt) {
   // Roll of the reference booster in the coast: four thrusters on 1.83 m give 8.4 deg/s^2; a
   // 0.1 s pulse changes the rate by 0.84 deg/s, more than twice the 0.29 deg/s rate deadband.

@@ -113,4 +113,13 @@ struct RcsPhasePlane {
 /// when firing and a shortest pulse of pulse_s.
 int rcs_phase_plane_sign(const RcsPhasePlane& p, double theta_rad, double w_radps, double alpha_radps2, double pulse_s);
 
+/// The phase plane of one of the pitch and yaw axes for a turn whose pitch/yaw errors are
+/// (theta_y_rad, theta_z_rad): `p` with its slew-rate limit scaled by the axis's share of the
+/// turn, |theta_axis| / hypot(theta_y, theta_z) (at least `min_share`), so that the commanded rate
+/// vector, not each component, is limited to p.slew_rate_max_radps and a turn about a diagonal body
+/// axis is made about that axis at the slew rate. (Per axis, both axes would accelerate to the
+/// limit: sqrt(2) times the rate, with twice the firing time of the same turn about one axis.)
+RcsPhasePlane rcs_phase_plane_for_axis(const RcsPhasePlane& p, double theta_axis_rad, double theta_y_rad,
+                                       double theta_z_rad, double min_share = 0.05);
+
 }  // namespace touchdown::core
