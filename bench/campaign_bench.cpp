@@ -119,7 +119,15 @@ int main(int argc, char** argv) {
   ov.trajectories = tc::TrajectorySelection{};  // summary output: trajectories would be I/O, not flight
   const tc::Campaign c = tc::load_mission_campaign(campaign_file, ov);
 
-  // 1 and 4: the same runs on 2 threads and on 1.
+  // 1 and 4: the same runs on 2 threads and on 1, after an untimed warm-up campaign, so that the
+  // first timed run does not alone pay the process's first campaign (fresh memory's page faults,
+  // OpenMP's thread start): timed again after the 1-thread run, the 2-thread run was 1-2.5 %
+  // faster (session 17).
+  {
+    tc::CampaignOverrides warm = ov;
+    warm.n_runs = 64;
+    (void)run(tc::load_mission_campaign(campaign_file, warm), dir / "warm.h5", 2);
+  }
   double t0 = wall_s(), c0 = process_cpu_s();
   const tc::RunnerSummary two = run(c, dir / "two.h5", 2);
   const double wall_two = wall_s() - t0, cpu_two = process_cpu_s() - c0;
