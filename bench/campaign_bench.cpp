@@ -124,9 +124,9 @@ int main(int argc, char** argv) {
   // OpenMP's thread start): timed again after the 1-thread run, the 2-thread run was 1-2.5 %
   // faster (session 17).
   {
-    tc::CampaignOverrides warm = ov;
+    tc::Campaign warm = c;  // the same campaign, its first 64 runs
     warm.n_runs = 64;
-    (void)run(tc::load_mission_campaign(campaign_file, warm), dir / "warm.h5", 2);
+    (void)run(warm, dir / "warm.h5", 2);
   }
   double t0 = wall_s(), c0 = process_cpu_s();
   const tc::RunnerSummary two = run(c, dir / "two.h5", 2);

@@ -27,7 +27,7 @@ struct CampaignCommandOptions {
   std::optional<std::uint64_t> ci_check_runs;
   std::string trajectories;
   std::optional<double> decimate_hz;
-  std::string mission;
+  std::optional<std::string> mission;
   std::string progress = "auto";
   bool no_sync = false;
   std::string command_line;
@@ -60,7 +60,7 @@ int run_campaign_command(const CampaignCommandOptions& o) {
   overrides.until_ci = o.until_ci;
   overrides.ci_check_runs = o.ci_check_runs;
   overrides.decimate_hz = o.decimate_hz;
-  if (!o.mission.empty()) overrides.mission_file = o.mission;
+  overrides.mission_file = o.mission;  // an empty --mission reaches load_mission_campaign's error
   if (!o.trajectories.empty()) overrides.trajectories = campaigns::parse_trajectory_selection(o.trajectories, "--trajectories");
   campaigns::RunnerOptions options;
   options.output = o.output;

@@ -78,6 +78,9 @@ TEST_F(CampaignCli, AMissionOnTheCommandLineReplacesTheCampaignsAndResumeAndRepl
   const Result missing = run("campaign " + kCampaign + " --mission " + path("nope.toml") + " -o " + path("n.h5") + kQuiet);
   EXPECT_EQ(missing.exit_code, 2);
   EXPECT_THAT(missing.err, HasSubstr("--mission " + path("nope.toml")));
+  const Result empty = run("campaign " + kCampaign + " --mission '' -o " + path("e.h5") + kQuiet);
+  EXPECT_EQ(empty.exit_code, 2);
+  EXPECT_THAT(empty.err, HasSubstr("--mission: empty path"));
 }
 
 TEST_F(CampaignCli, CtrlCStopsCleanlyAndResumeCompletesIdentically) {

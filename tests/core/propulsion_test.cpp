@@ -8,7 +8,9 @@
 #include <Eigen/Cholesky>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 namespace touchdown::core {
@@ -58,6 +60,20 @@ TEST(RateLimitedLag, MatchesTheSaturatedThenExponentialClosedForm) {
       EXPECT_NEAR(y, closed(k * dt), kLagTol) << "dt " << dt << " step " << k;
     }
   }
+}
+
+TEST(RateLimitedLag, AtRestWithAZeroTargetItReturnsTheTargetBitForBit) {
+  // GridFins::advance skips the lag step (and its exp) for a fin at rest with a zero command and
+  // writes the target instead: that is only exact if the step returns the target itself, signed
+  // zeros included, for every zero state and target and any time constant and step.
+  for (const double y : {0.0, -0.0})
+    for (const double target : {0.0, -0.0})
+      for (const double tau : {0.02, 0.05, 1.0})
+        for (const double dt : {0.02, 0.1, 0.2}) {
+          const double out = rate_limited_lag_step(y, target, tau, 40.0 * kDeg, dt);
+          EXPECT_EQ(std::bit_cast<std::uint64_t>(out), std::bit_cast<std::uint64_t>(target))
+              << "y " << y << " target " << target << " tau " << tau << " dt " << dt;
+        }
 }
 
 TEST(EngineCluster, FullThrottleThrustMatchesHandValuesInVacuumAndAtSeaLevel) {
