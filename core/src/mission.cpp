@@ -885,6 +885,15 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
   bool partial = false;       // this step is the partial one up to the ignition
   double h_limit = std::numeric_limits<double>::infinity();
   constexpr double kLandingBurnStep_s = 0.5;
+  // Coast steps (no burn) more than kHighCoastHeight_m above the stop altitude: the classical RK4
+  // at descent.predictor_high_step_s (0: off), four environment evaluations per step where the
+  // midpoint rule takes two per predictor_step_s. At 6 s against 2 s (session 18) the predictions
+  // moved 3.5 / 5.5 / 3.1 m (mean) from a 0.25 s midpoint reference for the range cutoff / entry
+  // burn / descent, against 3.5 / 6.3 / 3.6 m with the midpoint rule alone, for two thirds of the
+  // cost of those steps. Below this height the landing burn's trigger is evaluated at step starts
+  // and interpolated between them: those steps stay short.
+  constexpr double kHighCoastHeight_m = 12000.0;
+  const double h_high = m.descent.predictor_high_step_s;
   for (int k = 0; k < 4000; ++k) {
     h = h_coast;
     const PointEnv e0 = env_at(s.p_E_m, s.v_E_mps, s.mass_kg, g_sl, g_cl, g_so, g_co, g_alt);
@@ -924,7 +933,8 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
     // 60 m/s: kilometres at the ground).
     const Vec3 up = s.p_E_m.normalized();
     const double sink = -s.v_E_mps.dot(up);
-    double hs = h;
+    const bool high = h_high > 0.0 && !landing && alt0 - stop_alt > kHighCoastHeight_m;
+    double hs = high ? h_high : h;
     bool burn = false;
     if (!burning_done && sink > 0 && alt0 < m.entry_burn.start_altitude_m + 1e-6) {
       const double speed0 = s.v_E_mps.norm();
@@ -933,28 +943,51 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
       if (!burn) {
         burning_done = true;
       } else {
+        hs = h;
         const double decel = entry_thrust / s.mass_kg - a0.dot(s.v_E_mps / speed0);
         if (decel > 0) hs = std::min(hs, std::max((speed0 - m.entry_burn.end_speed_mps) / decel, 0.01));
         hs = std::min(hs, m.entry_burn.max_duration_s - burn_t);
         hs = std::min(hs, (entry_budget_kg - entry_burned_kg) / entry_flow);
       }
     } else if (!burning_done && sink > 0) {
-      hs = std::min(hs, std::max((alt0 - m.entry_burn.start_altitude_m) / sink, 0.0) + 1e-3);
+      // To just past the burn's start altitude, falling with the present vertical acceleration
+      // (gravity, nearly: the positive root of dz = sink t + a t^2 / 2, in the form without
+      // cancellation). Until session 18 the fall was at the present sink rate: gravity carried the
+      // step's end 0.5 g h^2 past the start (20 m at 2 s), and the range cutoff's predictions were
+      // 9 m from the reference on average instead of 3.5 m.
+      const double dz = std::max(alt0 - m.entry_burn.start_altitude_m, 0.0);
+      const double a_down = -a0.dot(up);
+      const double t_start = a_down > 0.0 ? 2.0 * dz / (sink + std::sqrt(sink * sink + 2.0 * a_down * dz)) : dz / sink;
+      hs = std::min(hs, t_start + 1e-3);
     }
     if (landing) hs = std::min(hs, kLandingBurnStep_s);
     hs = std::min(hs, h_limit);
     h_limit = std::numeric_limits<double>::infinity();
     h = hs;
-    const Vec3 a0b = burn || landing ? accel_from(e0, s.v_E_mps, s.mass_kg, burn) : a0;
     const double flow = (burn ? entry_flow : 0.0) + (landing ? landing_flow : 0.0);
-    const Vec3 p_mid = s.p_E_m + 0.5 * h * s.v_E_mps;
-    const Vec3 v_mid = s.v_E_mps + 0.5 * h * a0b;
-    const double m_mid = s.mass_kg - 0.5 * h * flow;
-    double m_sl, m_cl, m_so, m_co, alt_mid;
-    fast_geodetic(ellipsoid, p_mid.x(), p_mid.y(), p_mid.z(), m_sl, m_cl, m_so, m_co, alt_mid);
-    const Vec3 a_mid = accel_from(env_at(p_mid, v_mid, m_mid, m_sl, m_cl, m_so, m_co, alt_mid), v_mid, m_mid, burn);
-    const Vec3 p_next = s.p_E_m + h * v_mid;
-    const Vec3 v_next = s.v_E_mps + h * a_mid;
+    // The acceleration at a point of this step, mass m_kg.
+    auto accel_at = [&](const Vec3& p, const Vec3& v, double m_kg) {
+      double q_sl, q_cl, q_so, q_co, q_alt;
+      fast_geodetic(ellipsoid, p.x(), p.y(), p.z(), q_sl, q_cl, q_so, q_co, q_alt);
+      return accel_from(env_at(p, v, m_kg, q_sl, q_cl, q_so, q_co, q_alt), v, m_kg, burn);
+    };
+    Vec3 p_next, v_next;
+    if (high && !burn) {  // RK4 (no thrust, constant mass)
+      const Vec3 v2 = s.v_E_mps + 0.5 * h * a0;
+      const Vec3 a2 = accel_at(s.p_E_m + 0.5 * h * s.v_E_mps, v2, s.mass_kg);
+      const Vec3 v3 = s.v_E_mps + 0.5 * h * a2;
+      const Vec3 a3 = accel_at(s.p_E_m + 0.5 * h * v2, v3, s.mass_kg);
+      const Vec3 v4 = s.v_E_mps + h * a3;
+      const Vec3 a4 = accel_at(s.p_E_m + h * v3, v4, s.mass_kg);
+      p_next = s.p_E_m + (h / 6.0) * (s.v_E_mps + 2.0 * v2 + 2.0 * v3 + v4);
+      v_next = s.v_E_mps + (h / 6.0) * (a0 + 2.0 * a2 + 2.0 * a3 + a4);
+    } else {  // midpoint rule
+      const Vec3 a0b = burn || landing ? accel_from(e0, s.v_E_mps, s.mass_kg, burn) : a0;
+      const Vec3 v_mid = s.v_E_mps + 0.5 * h * a0b;
+      const Vec3 a_mid = accel_at(s.p_E_m + 0.5 * h * s.v_E_mps, v_mid, s.mass_kg - 0.5 * h * flow);
+      p_next = s.p_E_m + h * v_mid;
+      v_next = s.v_E_mps + h * a_mid;
+    }
     if (with_landing_burn) {
       prev.valid = !burn && !landing && !partial;
       prev.s = s;
@@ -2258,9 +2291,11 @@ std::uint64_t MissionBatch::gnss_fixes_processed(int lane) const {
   return impl_->nav->updates_applied(lane) + impl_->nav->updates_rejected(lane);
 }
 bool MissionBatch::predict_landing_point(int lane, const Vec3& p_E_m, const Vec3& v_E_mps, double mass_kg,
-                                         double stop_alt_m, Vec3& point_E_m, double& tof_s) const {
+                                         double stop_alt_m, Vec3& point_E_m, double& tof_s,
+                                         bool with_entry_burn) const {
   TOUCHDOWN_CHECK(lane >= 0 && lane < impl_->n, lane, impl_->n);
-  return impl_->predict_impact(lane, PointState{p_E_m, v_E_mps, mass_kg}, false, point_E_m, tof_s, stop_alt_m, true);
+  return impl_->predict_impact(lane, PointState{p_E_m, v_E_mps, mass_kg}, with_entry_burn, point_E_m, tof_s,
+                               stop_alt_m, true);
 }
 
 void MissionBatch::run() {

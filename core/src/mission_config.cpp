@@ -181,6 +181,7 @@ void parse_descent(TomlReader& reader, const toml::table& t, DescentConfig& d) {
                {"qbar_min_pa", &d.qbar_min_pa, 1.0, non_negative, ">= 0 Pa", "Pa"},
                {"ballistic_drag_area_m2", &d.ballistic_drag_area_m2, 1.0, positive, "> 0 m^2", "C_D A in m^2"},
                {"predictor_step_s", &d.predictor_step_s, 1.0, [](double v) { return v > 0 && v <= 5; }, "in (0, 5] s", "seconds"},
+               {"predictor_high_step_s", &d.predictor_high_step_s, 1.0, [](double v) { return v >= 0 && v <= 20; }, "in [0, 20] s (0: off)", "seconds"},
                {"predict_period_s", &d.predict_period_s, 1.0, [](double v) { return v > 0 && v <= 5; }, "in (0, 5] s", "seconds"},
                {"zem_gain", &d.zem_gain, 1.0, [](double v) { return v >= 0 && v <= 10; }, "in [0, 10]", "gain"},
                {"min_tgo_s", &d.min_tgo_s, 1.0, positive, "> 0 s", "seconds"},

@@ -134,7 +134,7 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
                            "\"\n[launch]\nlat_deg = 95.0\nlon_deg = -80.0\n[target]\nlat_deg = 28.0\nlon_deg = -80.0\n"
                            "[ascent]\nqbar_limit_pa = -5.0\nmeco_propellant_kg = 1e4\nbogus_key = 1\ncross_track_max_deg = 12.0\n"
                            "gamma_qalpha_max_kpa_deg = -90.0\ngamma_max_aoa_low_q_deg = 20.0\n"
-                           "[coast]\nbraking_fraction = 1.5\n[entry_burn]\nengines = [1, 12]\n[descent]\nzem_gain = -1.0\nwind_forecast = \"yes\"\npredict_period_s = 0.0\n"
+                           "[coast]\nbraking_fraction = 1.5\n[entry_burn]\nengines = [1, 12]\n[descent]\nzem_gain = -1.0\nwind_forecast = \"yes\"\npredict_period_s = 0.0\npredictor_high_step_s = -6.0\n"
                            "[landing_burn]\nsensed_disturbance = 1\ngravity_turn_height_m = -10.0\nschedule_bounds_divert_only = 0\n"
                            "steer_percussion_point = \"yes\"\nrcs_pitch_yaw_assist = 2\ndivert_efficiency = 1.5\nlateral_brake_mps2 = -4.0\nlateral_brake_lag_s = -1.0\nglide_slope_deg = -1.0\n"
                            "[navigation]\ngnss_gate_reset_fixes = 2.5\ngnss_rate_before_entry_hz = 3.0\n[control]\nbraking_fraction = 1.5\n"
@@ -174,6 +174,8 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
     EXPECT_NE(what.find("landing_burn.lateral_brake_lag_s"), std::string::npos) << what;
     EXPECT_NE(what.find("landing_burn.glide_slope_deg"), std::string::npos) << what;
     EXPECT_NE(what.find("descent.predict_period_s"), std::string::npos) << what;  // session 14
+    EXPECT_NE(what.find("descent.predictor_high_step_s"), std::string::npos) << what;  // session 18
+    EXPECT_NE(what.find("in [0, 20] s (0: off)"), std::string::npos) << what;
     // Session 13: the RCS phase plane's braking curve takes a fraction of the authority.
     EXPECT_NE(what.find("coast.braking_fraction"), std::string::npos) << what;
     // Session 7: the navigation gate's lock-out recovery counts whole fixes.
@@ -235,6 +237,56 @@ TEST(Mission, TheLandingPointPredictionMovesSmoothlyWithTheStartState) {
     worst_second_difference_m = std::max(worst_second_difference_m, (points[k + 1] - 2.0 * points[k] + points[k - 1]).norm());
   EXPECT_LT(worst_second_difference_m, 0.05);
   EXPECT_LT(worst_vs_fine_m, 1.0);
+}
+
+TEST(Mission, TheImpactPredictorsCoarseStepsStayCloseToAFineReference) {
+  // Predictions from the coast before the entry burn (the range cutoff and the entry burn's
+  // steering predict with the burn ahead; the descent without it): start points 120 km to 70 km
+  // above the deck, falling at 900-1350 m/s with 1100 m/s toward the east, 65 t. Against the
+  // midpoint rule at 0.1 s, with the drone ship's steps (midpoint rule at 2 s, the classical RK4 at
+  // 6 s more than 12 km above the stop altitude: descent.predictor_high_step_s) and with the
+  // midpoint rule at 2 s alone:
+  // - with the burn ahead, both within 2.5 m (when written 0.6-2.0 m). The step before the burn is
+  //   cut to reach the burn's start altitude falling under the present vertical acceleration. Cut
+  //   at the step start's sink rate (until session 18), gravity carried the step's end and the
+  //   burn's start 0.5 g h^2 lower: 29 m from 120 km with the 6 s steps, 7.3 m with the 2 s steps
+  //   (and 3.1-3.3 m from 100 km);
+  // - without it, both within 7 m (0.5-5.6 m with the RK4, 4.2-4.7 m without: most of it is made
+  //   below 12 km, where both take the midpoint rule).
+  const MissionConfig drone_ship = load_mission(source("data/missions/asds.toml"));
+  ASSERT_EQ(drone_ship.descent.predictor_step_s, 2.0);
+  ASSERT_EQ(drone_ship.descent.predictor_high_step_s, 6.0);
+  MissionConfig mid_only = drone_ship, fine = drone_ship;
+  mid_only.descent.predictor_high_step_s = 0.0;
+  fine.descent.predictor_step_s = 0.1;
+  fine.descent.predictor_high_step_s = 0.0;
+  const MissionBatch with_rk4(drone_ship, {LaneInputs{}}), midpoint(mid_only, {LaneInputs{}}),
+      reference(fine, {LaneInputs{}});
+  const EarthModel earth;
+  const Mat3 R_EN_t = R_EN(earth, drone_ship.target.lat_rad, drone_ship.target.lon_rad);
+  const double stop_alt_m = drone_ship.target.alt_m + 10.0, mass_kg = 65000.0;
+  const std::pair<double, double> starts[] = {{120000.0, 900.0}, {100000.0, 1100.0}, {85000.0, 1250.0}, {70000.0, 1350.0}};
+  for (const auto& [height_m, sink_mps] : starts) {
+    const Vec3 p = ecef_from_geodetic(
+        earth, {drone_ship.target.lat_rad, drone_ship.target.lon_rad - 0.02, drone_ship.target.alt_m + height_m});
+    const Vec3 v = R_EN_t * Vec3(0.0, 1100.0, sink_mps);  // NED
+    for (const bool with_entry_burn : {true, false}) {
+      Vec3 a, b, r;
+      double tof_a = 0, tof_b = 0, tof_r = 0;
+      ASSERT_TRUE(with_rk4.predict_landing_point(0, p, v, mass_kg, stop_alt_m, a, tof_a, with_entry_burn)) << height_m;
+      ASSERT_TRUE(midpoint.predict_landing_point(0, p, v, mass_kg, stop_alt_m, b, tof_b, with_entry_burn)) << height_m;
+      ASSERT_TRUE(reference.predict_landing_point(0, p, v, mass_kg, stop_alt_m, r, tof_r, with_entry_burn)) << height_m;
+      ASSERT_GT(tof_r, 50.0) << height_m;  // it flew the descent (and the burn) to the deck
+      const double rk4_m = (a - r).norm(), mid_m = (b - r).norm();
+      if (with_entry_burn) {
+        EXPECT_LT(rk4_m, 2.5) << height_m;
+        EXPECT_LT(mid_m, 2.5) << height_m;
+      } else {
+        EXPECT_LT(rk4_m, 7.0) << height_m;
+        EXPECT_LT(mid_m, 7.0) << height_m;
+      }
+    }
+  }
 }
 
 TEST(Mission, ThePredictorStepBarelyMovesTheNominalFlight) {

@@ -146,13 +146,14 @@ class MissionBatch {
   std::uint64_t gnss_fixes_processed(int lane) const;
   /// The GNC's landing-point prediction for lane `lane` from the point-mass state (ECEF position
   /// p_E_m [m], velocity v_E_mps [m/s], mass [kg]) with the lane's current estimates (drag scale,
-  /// wind forecast, landing engine): the coast and drag, no entry burn, the landing burn lit when
-  /// stopping at the predictor's planned throttle needs all of it, ending where it stops or at
-  /// `stop_alt_m` [m] above the ellipsoid (docs/gnc/mission_phases.md, "Descent guidance"). The
-  /// grid-fin descent aims with it. Returns false if it finds no end within its 4000 steps. For
+  /// wind forecast, landing engine): the coast and drag, the landing burn lit when stopping at the
+  /// predictor's planned throttle needs all of it, ending where it stops or at `stop_alt_m` [m]
+  /// above the ellipsoid (docs/gnc/mission_phases.md, "Descent guidance"). The grid-fin descent
+  /// aims with it; with `with_entry_burn`, the planned entry burn as well where it lies ahead (as
+  /// the entry burn steers with it). Returns false if it finds no end within its 4000 steps. For
   /// tests and diagnostics; it changes nothing.
   bool predict_landing_point(int lane, const Vec3& p_E_m, const Vec3& v_E_mps, double mass_kg, double stop_alt_m,
-                             Vec3& point_E_m, double& tof_s) const;
+                             Vec3& point_E_m, double& tof_s, bool with_entry_burn = false) const;
 
  private:
   struct Impl;

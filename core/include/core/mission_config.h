@@ -142,7 +142,11 @@ struct DescentConfig {
   double tilt_max_rad = 0.17;         ///< [rad] largest commanded angle between body axis and airflow
   double qbar_min_pa = 1500.0;        ///< [Pa] below: no lateral steering (fins ineffective)
   double ballistic_drag_area_m2 = 12.0;  ///< [m^2] C_D A of the booster engine-first (impact predictor)
-  double predictor_step_s = 1.0;      ///< [s] impact predictor step
+  double predictor_step_s = 1.0;      ///< [s] impact predictor step (midpoint rule)
+  /// [s] Step of the predictor's coast segments more than 12 km above its stop altitude, flown with
+  /// the classical RK4 (0: the midpoint rule at predictor_step_s there too). Four evaluations per
+  /// step: cheaper than the midpoint rule once it exceeds twice predictor_step_s, and more accurate.
+  double predictor_high_step_s = 0.0;
   /// [s] The aerodynamic descent re-predicts its landing point this often (between predictions the
   /// ZEM law counts t_go down from the last one). A multiple of the GNC period is best: the
   /// predictions then fall on the GNC grid at this spacing.
