@@ -33,6 +33,19 @@ double aero_stiffness_nmprad(const aerodb::AeroTable& table, const BodyCoefficie
 
 namespace {
 
+/// The total angle of attack of `v_air_B` and the crossflow's direction.
+struct PlaneGeometry {
+  double alpha_t = 0, sin_phi = 0, cos_phi = 1;
+};
+inline PlaneGeometry plane_geometry(double vx, double vy, double vz) {
+  PlaneGeometry g;
+  const double cross = std::hypot(vy, vz);
+  g.alpha_t = std::atan2(cross, vx);
+  g.sin_phi = cross > 1e-9 ? vy / cross : 0.0;
+  g.cos_phi = cross > 1e-9 ? vz / cross : 1.0;
+  return g;
+}
+
 /// The table's coefficients at the total angle of attack of `v_air_B` and the crossflow's
 /// direction: what both the force and the moment resolve into body axes (one lookup).
 struct PlaneTerms {
@@ -41,12 +54,11 @@ struct PlaneTerms {
 PlaneTerms plane_terms(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach, const Vec3& v_air_B,
                        double qbar_pa) {
   PlaneTerms p;
-  const double cross = std::hypot(v_air_B.y(), v_air_B.z());
-  const double alpha_t = std::atan2(cross, v_air_B.x());
-  p.sin_phi = cross > 1e-9 ? v_air_B.y() / cross : 0.0;
-  p.cos_phi = cross > 1e-9 ? v_air_B.z() / cross : 1.0;
+  const PlaneGeometry g = plane_geometry(v_air_B.x(), v_air_B.y(), v_air_B.z());
+  p.sin_phi = g.sin_phi;
+  p.cos_phi = g.cos_phi;
   std::array<double, aerodb::AeroTable::kMaxCoefficients> c{};
-  table.lookup_one(mach, alpha_t, 0.0, std::span<double>(c.data(), table.n_coefficients()), aerodb::OutOfRange::kClamp);
+  table.lookup_one(mach, g.alpha_t, 0.0, std::span<double>(c.data(), table.n_coefficients()), aerodb::OutOfRange::kClamp);
   p.ca = c[static_cast<std::size_t>(ix.ca)];
   p.cn = c[static_cast<std::size_t>(ix.cn)];
   p.cm = ix.cm >= 0 ? c[static_cast<std::size_t>(ix.cm)] : 0.0;
@@ -61,16 +73,70 @@ Vec3 plane_force(const PlaneTerms& p) {
   return Vec3(-p.qs * p.ca, -p.qs * p.cn * p.sin_phi, -p.qs * p.cn * p.cos_phi);
 }
 
+/// The moment about the CG of the terms `p` (both moment functions below: the same operations).
+inline Vec3 plane_moment(const PlaneTerms& p, const aerodb::AeroMetadata& md, const Vec3& cg_B_m) {
+  const Vec3 m_mrp(0.0, p.qs * md.ref_length_m * p.cm * p.cos_phi, -p.qs * md.ref_span_m * p.cm * p.sin_phi);
+  const Vec3 arm = Vec3((*md.mrp_B_m)[0], (*md.mrp_B_m)[1], (*md.mrp_B_m)[2]) - cg_B_m;
+  return m_mrp + arm.cross(plane_force(p));
+}
+
 }  // namespace
 
 Vec3 body_aero_moment_B_nm(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach, const Vec3& v_air_B,
                            double qbar_pa, const Vec3& cg_B_m) {
   const aerodb::AeroMetadata& md = table.metadata();
   if (ix.ca < 0 || ix.cn < 0 || ix.cm < 0 || !md.mrp_B_m || v_air_B.norm() < 1.0 || qbar_pa <= 0.0) return Vec3::Zero();
-  const PlaneTerms p = plane_terms(table, ix, mach, v_air_B, qbar_pa);
-  const Vec3 m_mrp(0.0, p.qs * md.ref_length_m * p.cm * p.cos_phi, -p.qs * md.ref_span_m * p.cm * p.sin_phi);
-  const Vec3 arm = Vec3((*md.mrp_B_m)[0], (*md.mrp_B_m)[1], (*md.mrp_B_m)[2]) - cg_B_m;
-  return m_mrp + arm.cross(plane_force(p));
+  return plane_moment(plane_terms(table, ix, mach, v_air_B, qbar_pa), md, cg_B_m);
+}
+
+void body_aero_moments_B_nm(const aerodb::AeroTable& table, const BodyCoefficients& ix, int n, const std::uint8_t* on,
+                            const double* mach, const std::array<const double*, 3>& v_air_B_mps, const double* qbar_pa,
+                            const std::array<const double*, 3>& cg_B_m, const std::array<double*, 3>& moment_B_nm,
+                            BodyAeroScratch& s) {
+  for (std::size_t a = 0; a < 3; ++a) std::fill(moment_B_nm[a], moment_B_nm[a] + n, 0.0);
+  const aerodb::AeroMetadata& md = table.metadata();
+  if (ix.ca < 0 || ix.cn < 0 || ix.cm < 0 || !md.mrp_B_m || n <= 0) return;
+  auto v_at = [&](int i) { return Vec3(v_air_B_mps[0][i], v_air_B_mps[1][i], v_air_B_mps[2][i]); };
+  // The lanes with a moment, and their geometry (libm's hypot and atan2, as the one-lane function).
+  s.lanes.clear();
+  for (int i = 0; i < n; ++i)
+    if (on[i] && !(v_at(i).norm() < 1.0) && qbar_pa[i] > 0.0) s.lanes.push_back(i);
+  const std::size_t m = s.lanes.size();
+  if (m == 0) return;
+  for (auto* v : {&s.mach, &s.alpha, &s.zero, &s.sin_phi, &s.cos_phi}) v->resize(m);
+  const std::size_t n_coef = table.n_coefficients();
+  std::array<double*, aerodb::AeroTable::kMaxCoefficients> out{};
+  for (std::size_t c = 0; c < n_coef; ++c) {
+    s.coef[c].resize(m);
+    out[c] = s.coef[c].data();
+  }
+  for (std::size_t j = 0; j < m; ++j) {
+    const int i = s.lanes[j];
+    const PlaneGeometry g = plane_geometry(v_air_B_mps[0][i], v_air_B_mps[1][i], v_air_B_mps[2][i]);
+    s.mach[j] = mach[i];
+    s.alpha[j] = g.alpha_t;
+    s.zero[j] = 0.0;
+    s.sin_phi[j] = g.sin_phi;
+    s.cos_phi[j] = g.cos_phi;
+  }
+  // One batched lookup: the bits of lookup_one (aerodb::AeroTable::lookup).
+  table.lookup(m, s.mach.data(), s.alpha.data(), s.zero.data(), s.zero.data(), std::span<double* const>(out.data(), n_coef),
+               aerodb::OutOfRange::kClamp);
+  const double* ca = s.coef[static_cast<std::size_t>(ix.ca)].data();
+  const double* cn = s.coef[static_cast<std::size_t>(ix.cn)].data();
+  const double* cm = s.coef[static_cast<std::size_t>(ix.cm)].data();
+  for (std::size_t j = 0; j < m; ++j) {
+    const int i = s.lanes[j];
+    PlaneTerms p;
+    p.sin_phi = s.sin_phi[j];
+    p.cos_phi = s.cos_phi[j];
+    p.ca = ca[j];
+    p.cn = cn[j];
+    p.cm = cm[j];
+    p.qs = qbar_pa[i] * md.ref_area_m2;
+    const Vec3 mo = plane_moment(p, md, Vec3(cg_B_m[0][i], cg_B_m[1][i], cg_B_m[2][i]));
+    for (int a = 0; a < 3; ++a) moment_B_nm[static_cast<std::size_t>(a)][i] = mo[a];
+  }
 }
 
 Vec3 body_aero_force_B_n(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach, const Vec3& v_air_B,

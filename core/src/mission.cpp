@@ -233,6 +233,11 @@ struct MissionBatch::Impl {
   std::vector<double> int_y, int_z, mom_x, mom_y, mom_z, err_angle, wn;
   std::vector<double> eng_mx, eng_my, eng_mz, fin_mx, fin_my, fin_mz, p_amb;
   std::vector<double> fin_auth_yz, fin_auth_x, ff_x, ff_y, ff_z, eng_auth_yz, cone_rad, lateral_cmd;
+  /// The feedforward's inputs per lane, set by gnc_lane: the airflow the GNC believes (body axes),
+  /// its Mach number and dynamic pressure; lanes with ff_on = 0 get none (feedforward_moments()).
+  std::vector<double> ff_vb_x, ff_vb_y, ff_vb_z, ff_mach, ff_qbar, ff_mom_x, ff_mom_y, ff_mom_z;
+  std::vector<std::uint8_t> ff_on, ff_set;  ///< ff_set: gnc_lane set the inputs this GNC step
+  BodyAeroScratch ff_scratch;
   std::vector<double> fin_auth_new_yz, fin_auth_new_x;  ///< control_authority()'s output for the refreshed lanes
   std::vector<double> stiffness_per_pa;  ///< [N m / rad / Pa] held aerodynamic stiffness schedule (NaN: none yet)
   std::vector<std::uint8_t> fin_auth_due;    ///< lanes whose fin authority is refreshed this GNC step
@@ -310,6 +315,7 @@ struct MissionBatch::Impl {
   /// est_* for lanes [0, n): the navigation estimates' geodesy and US76 in one vectorised pass (the
   /// same inline functions gnc_lane called lane by lane until session 17, the same values).
   void geodesy_and_air_lanes();
+  void feedforward_moments();
   /// truth_alt_m for lanes [0, n) from the true state (vectorised).
   void truth_altitude_lanes();
   /// RCS phase plane toward body direction d_B (roll axis only: rate damping), for a GNC step h_gnc.
@@ -460,10 +466,13 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   for (auto* a : {&dir_x, &dir_y, &dir_z, &roll_err, &w_x, &w_y, &w_z, &i_xx, &i_yy, &i_zz, &stiffness, &max_yz, &max_x,
                   &int_y, &int_z, &mom_x, &mom_y, &mom_z, &err_angle, &wn, &eng_mx, &eng_my, &eng_mz, &fin_mx, &fin_my,
                   &fin_mz, &p_amb, &fin_auth_yz, &fin_auth_x, &ff_x, &ff_y, &ff_z, &eng_auth_yz, &cone_rad, &lateral_cmd,
-                  &fin_auth_new_yz, &fin_auth_new_x, &truth_alt_m, &est_sl, &est_cl, &est_so, &est_co, &est_alt,
+                  &fin_auth_new_yz, &fin_auth_new_x, &ff_vb_x, &ff_vb_y, &ff_vb_z, &ff_mach, &ff_qbar, &ff_mom_x,
+                  &ff_mom_y, &ff_mom_z, &truth_alt_m, &est_sl, &est_cl, &est_so, &est_co, &est_alt,
                   &est_temp_k, &est_pres_pa, &est_rho, &est_a_sound})
     a->assign(unp, 0.0);
   fin_auth_due.assign(unp, 0);
+  ff_on.assign(unp, 0);
+  ff_set.assign(unp, 0);
   stiffness_per_pa.assign(unp, kNaN);
   fin_auth_valid.assign(unp, 0);
   use_engines_for_control.assign(unp, 1);
@@ -1275,7 +1284,10 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
     if (!fins_active[ui]) fin_auth_yz[ui] = fin_auth_x[ui] = 0.0;
   }
   geodesy_and_air_lanes();
+  std::fill(ff_on.begin(), ff_on.end(), 0);
+  std::fill(ff_set.begin(), ff_set.end(), 0);
   for (int i = 0; i < n; ++i) gnc_lane(i, t, h_gnc);
+  feedforward_moments();
   const std::size_t un = static_cast<std::size_t>(n);
   AttitudeControlInputs ain{dir_x.data(), dir_y.data(), dir_z.data(), roll_err.data(), w_x.data(), w_y.data(),
                             w_z.data(), i_xx.data(), i_yy.data(), i_zz.data(), stiffness.data(), max_yz.data(),
@@ -1331,6 +1343,23 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
     for (int i = 0; i < np; ++i)
       if (!fins_active[static_cast<std::size_t>(i)])
         for (int f = 0; f < n_fins; ++f) fins->deflection_command_rad(f)[i] = 0.0;
+  }
+}
+
+void MissionBatch::Impl::feedforward_moments() {
+  // The body's aerodynamic moment at the airflow each lane's GNC believes (body_aero_moment_B_nm,
+  // the same bits, with the table lookups of all lanes in one batch: session 18; one at a time in
+  // gnc_lane they were about 1.5 % of a campaign's CPU). The feedforward cancels its pitch/yaw part.
+  body_aero_moments_B_nm(*m.vehicle().aero_table, body_ix, n, ff_on.data(), ff_mach.data(),
+                         {ff_vb_x.data(), ff_vb_y.data(), ff_vb_z.data()}, ff_qbar.data(),
+                         {dyn->cg_B_m(0), dyn->cg_B_m(1), dyn->cg_B_m(2)},
+                         {ff_mom_x.data(), ff_mom_y.data(), ff_mom_z.data()}, ff_scratch);
+  for (int i = 0; i < n; ++i) {
+    const std::size_t ui = static_cast<std::size_t>(i);
+    if (!ff_set[ui]) continue;  // a finished lane keeps its last values
+    ff_x[ui] = 0.0;
+    ff_y[ui] = -ff_mom_y[ui];
+    ff_z[ui] = -ff_mom_z[ui];
   }
 }
 
@@ -2188,11 +2217,15 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
   // matters most in the last seconds: at 20 m/s of descent an 8 m/s surface wind is a 20 deg
   // crossflow on the 41 m body.
   {
-    const Vec3 m_aero =
-        rcs_hold ? Vec3::Zero() : body_aero_moment_B_nm(*veh.aero_table, body_ix, mach_air, R_BE * v_air, qbar_air, cg);
-    ff_x[ui] = 0.0;
-    ff_y[ui] = -m_aero.y();
-    ff_z[ui] = -m_aero.z();
+    // (The moment itself for all lanes at once after the lanes' GNC: feedforward_moments().)
+    const Vec3 v_air_B = R_BE * v_air;
+    ff_on[ui] = rcs_hold ? 0 : 1;
+    ff_set[ui] = 1;
+    ff_vb_x[ui] = v_air_B.x();
+    ff_vb_y[ui] = v_air_B.y();
+    ff_vb_z[ui] = v_air_B.z();
+    ff_mach[ui] = mach_air;
+    ff_qbar[ui] = qbar_air;
     // The stiffness per pascal (the table's moment slope at the Mach number, total angle of attack
     // and CG) is a gain schedule: refreshed on a 0.2 s grid of mission time (and at once when a
     // lane's airflow becomes strong enough to have one), held in between, scaled by the present

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <numbers>
 #include <span>
+#include <vector>
 
 #include "core/vehicle_config.h"
 
@@ -71,6 +72,50 @@ TEST(BodyAero, TheSideForceIsResolvedAsInTheDynamics) {
   EXPECT_NEAR(f.y(), -qs * c[static_cast<std::size_t>(ix.cn)], 1e-9 * qs);
   EXPECT_NEAR(f.z(), 0.0, 1e-9 * qs);
   EXPECT_NEAR(f.x(), -qs * c[static_cast<std::size_t>(ix.ca)], 1e-9 * qs);
+}
+
+TEST(BodyAero, TheBatchedMomentIsTheOneLaneMomentBitForBit) {
+  // 61 lanes (not a multiple of any vector width) of airflows from engine first to nose first, Mach
+  // 0.1-9 (past the table's end: clamped), crossflow in every plane, CGs off the axis; some lanes
+  // off, below 1 m/s or without dynamic pressure (zero, as the one-lane function). The GNC's
+  // feedforward takes the batch, the holdable cone the one-lane function: they must agree exactly.
+  const VehicleConfig& v = booster();
+  const BodyCoefficients ix = body_coefficients(*v.aero_table);
+  constexpr int kN = 61;
+  std::array<std::vector<double>, 3> vb, cg, mo;
+  std::vector<double> mach(kN), qbar(kN);
+  std::vector<std::uint8_t> on(kN, 1);
+  for (auto* a : {&vb, &cg, &mo})
+    for (auto& c : *a) c.assign(kN, 0.0);
+  for (int i = 0; i < kN; ++i) {
+    const std::size_t u = static_cast<std::size_t>(i);
+    const double alpha = std::numbers::pi * i / (kN - 1), phi = 0.7 * i, speed = 40.0 + 37.0 * i;
+    vb[0][u] = speed * std::cos(alpha);
+    vb[1][u] = speed * std::sin(alpha) * std::sin(phi);
+    vb[2][u] = speed * std::sin(alpha) * std::cos(phi);
+    mach[u] = 0.1 + 0.15 * i;
+    qbar[u] = 50.0 * (i + 1) * (i + 1);
+    cg[0][u] = 14.0 + 0.1 * i;
+    cg[1][u] = 0.01 * std::sin(i);
+    cg[2][u] = -0.01 * std::cos(i);
+  }
+  on[3] = on[40] = 0;
+  vb[0][7] = 0.5, vb[1][7] = vb[2][7] = 0.0;  // below 1 m/s
+  qbar[11] = 0.0;
+  BodyAeroScratch scratch;
+  body_aero_moments_B_nm(*v.aero_table, ix, kN, on.data(), mach.data(), {vb[0].data(), vb[1].data(), vb[2].data()},
+                         qbar.data(), {cg[0].data(), cg[1].data(), cg[2].data()}, {mo[0].data(), mo[1].data(), mo[2].data()},
+                         scratch);
+  int nonzero = 0;
+  for (int i = 0; i < kN; ++i) {
+    const std::size_t u = static_cast<std::size_t>(i);
+    const Vec3 one = on[u] ? body_aero_moment_B_nm(*v.aero_table, ix, mach[u], Vec3(vb[0][u], vb[1][u], vb[2][u]),
+                                                   qbar[u], Vec3(cg[0][u], cg[1][u], cg[2][u]))
+                           : Vec3::Zero();
+    for (int a = 0; a < 3; ++a) EXPECT_EQ(mo[static_cast<std::size_t>(a)][u], one[a]) << "lane " << i << ", axis " << a;
+    nonzero += one.norm() > 0.0 ? 1 : 0;
+  }
+  EXPECT_EQ(nonzero, kN - 4);  // all but the lanes off, slow or without dynamic pressure
 }
 
 }  // namespace

@@ -8,6 +8,10 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <array>
+#include <cstdint>
+#include <vector>
+
 #include "aerodb/aero_table.h"
 
 namespace touchdown::core {
@@ -29,6 +33,21 @@ double aero_stiffness_nmprad(const aerodb::AeroTable& table, const BodyCoefficie
 /// relative to the air `v_air_B` [m/s] (zero below 1 m/s or without dynamic pressure).
 Eigen::Vector3d body_aero_moment_B_nm(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach,
                                       const Eigen::Vector3d& v_air_B, double qbar_pa, const Eigen::Vector3d& cg_B_m);
+
+/// Work arrays of body_aero_moments_B_nm (reused across calls; not shared across threads).
+struct BodyAeroScratch {
+  std::vector<int> lanes;
+  std::vector<double> mach, alpha, zero, sin_phi, cos_phi;
+  std::array<std::vector<double>, aerodb::AeroTable::kMaxCoefficients> coef;
+};
+
+/// body_aero_moment_B_nm for lanes 0..n-1 of structure-of-arrays inputs, with one batched table
+/// lookup: the same bits as the one-lane function, lane by lane (test
+/// BodyAero.TheBatchedMomentIsTheOneLaneMomentBitForBit). Lanes with `on[i] == 0` get zero.
+void body_aero_moments_B_nm(const aerodb::AeroTable& table, const BodyCoefficients& ix, int n, const std::uint8_t* on,
+                            const double* mach, const std::array<const double*, 3>& v_air_B_mps, const double* qbar_pa,
+                            const std::array<const double*, 3>& cg_B_m, const std::array<double*, 3>& moment_B_nm,
+                            BodyAeroScratch& scratch);
 
 /// [N] Aerodynamic force of the body, body axes, for the velocity relative to the air `v_air_B`.
 /// The normal force lies in the plane of x_B and the crossflow, against the crossflow for CN > 0:
