@@ -893,7 +893,10 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
   bool prev_landing = false;  // the previous step start was in the landing burn
   bool partial = false;       // this step is the partial one up to the ignition
   double h_limit = std::numeric_limits<double>::infinity();
-  constexpr double kLandingBurnStep_s = 0.5;
+  // The landing burn's step. 1 s since session 18 (0.5 s before): the predictions of 16 runs moved
+  // 0.3 m further from a 0.125 s reference on average (6.5 m for the entry burn's, 3.9 m for the
+  // descent's), for 7 fewer steps in each of the about 75 predictions per run that fly the burn.
+  constexpr double kLandingBurnStep_s = 1.0;
   // Coast steps (no burn) more than kHighCoastHeight_m above the stop altitude: the classical RK4
   // at descent.predictor_high_step_s (0: off), four environment evaluations per step where the
   // midpoint rule takes two per predictor_step_s. At 6 s against 2 s (session 18) the predictions
