@@ -297,6 +297,38 @@ struct MissionBatch::Impl {
     return area;
   }
   double lift_ref_area_m2 = 0, lift_ref_length_m = 0, lift_mrp_x_m = 0, fin_x_cp_m = 0;
+  /// The holdable cone's model: the body table's CA, CN, Cm at 180 deg - d (whole degrees d in
+  /// [0, kLiftTiltDeg]) on the table's own Mach breakpoints, so that linear interpolation in Mach
+  /// is the table's multilinear interpolation (to rounding): body_aero_moment_B_nm at those angles
+  /// without a table lookup per bisection step.
+  std::vector<double> cone_mach;
+  std::vector<std::array<LiftCoefficients, kLiftTiltDeg + 1>> cone_coef;
+  Vec3 lift_mrp_B_m = Vec3::Zero();
+  bool cone_model = false;  ///< the table has CA, CN, Cm and a moment reference point
+  /// The cone table's Mach interval of `mach` (clamped to the table's range) and the weight of its
+  /// upper end.
+  struct ConeMach {
+    std::size_t lo = 0, hi = 0;
+    double w = 0;
+  };
+  ConeMach cone_mach_at(double mach) const {
+    const std::size_t n_mach = cone_mach.size();
+    if (n_mach < 2) return {};
+    const double mc = std::clamp(mach, cone_mach.front(), cone_mach.back());
+    const auto above = static_cast<std::size_t>(std::upper_bound(cone_mach.begin(), cone_mach.end(), mc) - cone_mach.begin());
+    const std::size_t lo = std::min(above, n_mach - 1) - 1;
+    return {lo, lo + 1, (mc - cone_mach[lo]) / (cone_mach[lo + 1] - cone_mach[lo])};
+  }
+  /// [N m] Magnitude of body_aero_moment_B_nm at 180 deg - deg total angle of attack with the
+  /// crossflow along +z_B, dynamic pressure qbar_pa and CG cg_B_m, from the cone table.
+  double cone_moment_nm(const ConeMach& at, int deg, double qbar_pa, const Vec3& cg_B_m) const {
+    if (!cone_model || !(qbar_pa > 0.0)) return 0.0;
+    const LiftCoefficients& lo = cone_coef[at.lo][static_cast<std::size_t>(deg)];
+    const LiftCoefficients& hi = cone_coef[at.hi][static_cast<std::size_t>(deg)];
+    const double ca = lo.ca + at.w * (hi.ca - lo.ca), cn = lo.cn + at.w * (hi.cn - lo.cn), cm = lo.cm + at.w * (hi.cm - lo.cm);
+    const double qs = qbar_pa * lift_ref_area_m2;
+    return (Vec3(0.0, qs * lift_ref_length_m * cm, 0.0) + (lift_mrp_B_m - cg_B_m).cross(Vec3(-qs * ca, 0.0, -qs * cn))).norm();
+  }
   // Dry-mass dispersion: a point mass at this body x (the structure's CG).
   double dry_cg_x_m = 15.0;
   // The ignition predictor as the trigger uses it: the descent only asks whether the nominal
@@ -424,6 +456,25 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
                                             i_cm >= 0 ? c[static_cast<std::size_t>(i_cm)] : 0.0};
       }
       lift_by_mach.push_back(row);
+    }
+    {
+      const int i_cn = table.coefficient_index("CN"), i_cm = table.coefficient_index("Cm");
+      cone_mach = table.axes().front().values;
+      for (const double mach : cone_mach) {
+        std::array<LiftCoefficients, kLiftTiltDeg + 1> row{};
+        for (int d = 0; d <= kLiftTiltDeg && i_ca >= 0 && i_cn >= 0 && i_cm >= 0; ++d) {
+          table.lookup_one(mach, std::numbers::pi - d * std::numbers::pi / 180.0, 0.0,
+                           std::span<double>(c.data(), table.n_coefficients()), aerodb::OutOfRange::kClamp);
+          row[static_cast<std::size_t>(d)] = {c[static_cast<std::size_t>(i_ca)], c[static_cast<std::size_t>(i_cn)],
+                                              c[static_cast<std::size_t>(i_cm)]};
+        }
+        cone_coef.push_back(row);
+      }
+      if (table.metadata().mrp_B_m) {
+        const auto& mrp = *table.metadata().mrp_B_m;
+        lift_mrp_B_m = Vec3(mrp[0], mrp[1], mrp[2]);
+      }
+      cone_model = i_ca >= 0 && i_cn >= 0 && i_cm >= 0 && table.metadata().mrp_B_m.has_value();
     }
     lift_ref_area_m2 = table.metadata().ref_area_m2;
     lift_ref_length_m = table.metadata().ref_length_m;
@@ -2171,16 +2222,15 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
     const double budget = 0.7 * (fin_yz + (use_engines_for_control[ui] ? eng_yz : 0.0));
     // Largest whole degree in [0, 30] whose moment fits the budget, by bisection (the moment grows
     // with the angle over this range).
-    auto fits = [&](int deg) {
-      const double th = deg * std::numbers::pi / 180.0;
-      const Vec3 v_air_B(-std::cos(th), 0.0, std::sin(th));  // 180 deg - th total angle of attack
-      // The body's moment only: the grid fins' own restoring moment at an angle to the flow (as
-      // large as the body's at 15 deg and 10 kPa) is left out on purpose. With it the cone at
-      // 600-900 m is 9-10 deg instead of 20-22 and the gimbal no longer saturates there, but the
-      // runs that saturated still touch down hard, faster (less divert), and no other run changes
-      // (mission_phases.md, session 5).
-      return body_aero_moment_B_nm(*veh.aero_table, body_ix, mach_air, airspeed * v_air_B, qbar_air, cg).norm() <= budget;
-    };
+    // The body's moment at 180 deg - deg total angle of attack, the crossflow along +z_B
+    // (body_aero_moment_B_nm's model, from the cone table: session 18; a table lookup per step of
+    // the bisection was about 1.5 % of a campaign's CPU). The body's moment only: the grid fins'
+    // own restoring moment at an angle to the flow (as large as the body's at 15 deg and 10 kPa)
+    // is left out on purpose. With it the cone at 600-900 m is 9-10 deg instead of 20-22 and the
+    // gimbal no longer saturates there, but the runs that saturated still touch down hard, faster
+    // (less divert), and no other run changes (mission_phases.md, session 5).
+    const ConeMach cone_at = cone_mach_at(mach_air);
+    auto fits = [&](int deg) { return cone_moment_nm(cone_at, deg, qbar_air, cg) <= budget; };
     // Warm start from the lane's previous step (the cone moves by a degree or so per step): one or
     // two evaluations narrow the bracket, two instead of five in the common case. Where the moment
     // grows with the angle this is the degree a bisection over [0, 31] finds; where it does not,
@@ -2326,6 +2376,11 @@ std::uint64_t MissionBatch::gnss_fixes_processed(int lane) const {
   if (impl_->m.navigation.mode == NavMode::perfect) return 0;
   return impl_->nav->updates_applied(lane) + impl_->nav->updates_rejected(lane);
 }
+double MissionBatch::cone_moment_nm(int deg, double mach, double qbar_pa, const Vec3& cg_B_m) const {
+  TOUCHDOWN_CHECK(deg >= 0 && deg <= Impl::kLiftTiltDeg, deg);
+  return impl_->cone_moment_nm(impl_->cone_mach_at(mach), deg, qbar_pa, cg_B_m);
+}
+
 bool MissionBatch::predict_landing_point(int lane, const Vec3& p_E_m, const Vec3& v_E_mps, double mass_kg,
                                          double stop_alt_m, Vec3& point_E_m, double& tof_s,
                                          bool with_entry_burn) const {

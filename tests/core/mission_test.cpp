@@ -9,11 +9,13 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "common/error.h"
+#include "core/body_aero.h"
 #include "core/earth.h"
 #include "core/frames.h"
 #include "core/wind.h"
@@ -287,6 +289,33 @@ TEST(Mission, TheImpactPredictorsCoarseStepsStayCloseToAFineReference) {
       }
     }
   }
+}
+
+TEST(Mission, TheHoldableConesTableIsTheBodyMomentModel) {
+  // The cone bisects over whole degrees with a table of the body's coefficients on the aero
+  // table's Mach breakpoints (linear interpolation in Mach between them is the table's own):
+  // against body_aero_moment_B_nm at those angles, Mach 0.1-9.5 (clamped outside the table),
+  // every degree, CGs along and off the axis, within 1e-12 of the moment.
+  const MissionConfig m = load_mission(source("data/missions/asds.toml"));
+  const MissionBatch batch(m, {LaneInputs{}});
+  const aerodb::AeroTable& table = *m.vehicle().aero_table;
+  const BodyCoefficients ix = body_coefficients(table);
+  double worst = 0.0, largest = 0.0;
+  for (int k = 0; k <= 94; ++k) {
+    const double mach = 0.1 + 0.1 * k, qbar = 20000.0, airspeed = 300.0;
+    for (int deg = 0; deg <= 30; ++deg) {
+      const double th = deg * std::numbers::pi / 180.0;
+      for (const Vec3& cg : {Vec3(14.0, 0.0, 0.0), Vec3(18.5, 0.05, -0.08)}) {
+        const double want =
+            body_aero_moment_B_nm(table, ix, mach, airspeed * Vec3(-std::cos(th), 0.0, std::sin(th)), qbar, cg).norm();
+        const double got = batch.cone_moment_nm(deg, mach, qbar, cg);
+        worst = std::max(worst, std::fabs(got - want));
+        largest = std::max(largest, want);
+      }
+    }
+  }
+  EXPECT_GT(largest, 1e5);  // hundreds of kN m at 30 deg
+  EXPECT_LT(worst, 1e-12 * largest);
 }
 
 TEST(Mission, ThePredictorStepBarelyMovesTheNominalFlight) {

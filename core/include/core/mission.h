@@ -152,6 +152,11 @@ class MissionBatch {
   /// aims with it; with `with_entry_burn`, the planned entry burn as well where it lies ahead (as
   /// the entry burn steers with it). Returns false if it finds no end within its 4000 steps. For
   /// tests and diagnostics; it changes nothing.
+  /// [N m] The holdable cone's model of the body's aerodynamic moment about the CG `cg_B_m`
+  /// (magnitude): the vehicle table at 180 deg - `deg` (whole degrees in [0, 30]) total angle of
+  /// attack, Mach `mach`, dynamic pressure `qbar_pa`, from a table of the coefficients at whole
+  /// degrees on the aero table's Mach breakpoints (body_aero_moment_B_nm to rounding). For tests.
+  double cone_moment_nm(int deg, double mach, double qbar_pa, const Vec3& cg_B_m) const;
   bool predict_landing_point(int lane, const Vec3& p_E_m, const Vec3& v_E_mps, double mass_kg, double stop_alt_m,
                              Vec3& point_E_m, double& tof_s, bool with_entry_burn = false) const;
 
