@@ -14,6 +14,23 @@ BodyCoefficients body_coefficients(const aerodb::AeroTable& table) {
   return {table.coefficient_index("CA"), table.coefficient_index("CN"), table.coefficient_index("Cm")};
 }
 
+namespace {
+
+// The stiffness's finite difference: the total angles of attack 0.03 rad either side (within
+// [0, pi]), and the slope from the coefficients there (both functions below: the same operations).
+constexpr double kStiffnessStep_rad = 0.03;
+inline double stiffness_lo(double alpha_t_rad) { return std::max(alpha_t_rad - kStiffnessStep_rad, 0.0); }
+inline double stiffness_hi(double alpha_t_rad) { return std::min(alpha_t_rad + kStiffnessStep_rad, std::numbers::pi); }
+inline double stiffness_from(const aerodb::AeroMetadata& md, double cn_lo, double cm_lo_table, double cn_hi,
+                             double cm_hi_table, double alpha_t_rad, double qbar_pa, double cg_x_m) {
+  const double arm = (*md.mrp_B_m)[0] - cg_x_m;
+  const double cm_lo = cm_lo_table + cn_lo * arm / md.ref_length_m;
+  const double cm_hi = cm_hi_table + cn_hi * arm / md.ref_length_m;
+  return qbar_pa * md.ref_area_m2 * md.ref_length_m * (cm_hi - cm_lo) / (stiffness_hi(alpha_t_rad) - stiffness_lo(alpha_t_rad));
+}
+
+}  // namespace
+
 double aero_stiffness_nmprad(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach,
                              double alpha_t_rad, double qbar_pa, double cg_x_m) {
   const aerodb::AeroMetadata& md = table.metadata();
@@ -21,14 +38,53 @@ double aero_stiffness_nmprad(const aerodb::AeroTable& table, const BodyCoefficie
   const int i_cm = ix.cm;
   if (i_cn < 0 || i_cm < 0 || !md.mrp_B_m) return 0.0;
   std::array<double, aerodb::AeroTable::kMaxCoefficients> a{}, b{};
-  const double d = 0.03;
-  const double lo = std::max(alpha_t_rad - d, 0.0), hi = std::min(alpha_t_rad + d, std::numbers::pi);
-  table.lookup_one(mach, lo, 0.0, std::span<double>(a.data(), table.n_coefficients()), aerodb::OutOfRange::kClamp);
-  table.lookup_one(mach, hi, 0.0, std::span<double>(b.data(), table.n_coefficients()), aerodb::OutOfRange::kClamp);
-  const double arm = (*md.mrp_B_m)[0] - cg_x_m;
-  const double cm_lo = a[static_cast<std::size_t>(i_cm)] + a[static_cast<std::size_t>(i_cn)] * arm / md.ref_length_m;
-  const double cm_hi = b[static_cast<std::size_t>(i_cm)] + b[static_cast<std::size_t>(i_cn)] * arm / md.ref_length_m;
-  return qbar_pa * md.ref_area_m2 * md.ref_length_m * (cm_hi - cm_lo) / (hi - lo);
+  table.lookup_one(mach, stiffness_lo(alpha_t_rad), 0.0, std::span<double>(a.data(), table.n_coefficients()),
+                   aerodb::OutOfRange::kClamp);
+  table.lookup_one(mach, stiffness_hi(alpha_t_rad), 0.0, std::span<double>(b.data(), table.n_coefficients()),
+                   aerodb::OutOfRange::kClamp);
+  const auto cn = static_cast<std::size_t>(i_cn), cm = static_cast<std::size_t>(i_cm);
+  return stiffness_from(md, a[cn], a[cm], b[cn], b[cm], alpha_t_rad, qbar_pa, cg_x_m);
+}
+
+void aero_stiffnesses_nmprad(const aerodb::AeroTable& table, const BodyCoefficients& ix, int n, const std::uint8_t* on,
+                             const double* mach, const double* alpha_t_rad, const double* qbar_pa, const double* cg_x_m,
+                             double* out, BodyAeroScratch& s) {
+  const aerodb::AeroMetadata& md = table.metadata();
+  s.lanes.clear();
+  for (int i = 0; i < n; ++i)
+    if (on[i]) s.lanes.push_back(i);
+  const std::size_t m = s.lanes.size();
+  if (m == 0) return;
+  if (ix.cn < 0 || ix.cm < 0 || !md.mrp_B_m) {
+    for (const int i : s.lanes) out[i] = 0.0;
+    return;
+  }
+  for (auto* v : {&s.mach, &s.alpha, &s.zero, &s.sin_phi}) v->resize(m);  // sin_phi: the upper angles here
+  const std::size_t n_coef = table.n_coefficients();
+  std::array<double*, aerodb::AeroTable::kMaxCoefficients> lo{}, hi{};
+  for (std::size_t c = 0; c < n_coef; ++c) {
+    s.coef[c].resize(m);
+    s.coef_hi[c].resize(m);
+    lo[c] = s.coef[c].data();
+    hi[c] = s.coef_hi[c].data();
+  }
+  for (std::size_t j = 0; j < m; ++j) {
+    const int i = s.lanes[j];
+    s.mach[j] = mach[i];
+    s.alpha[j] = stiffness_lo(alpha_t_rad[i]);
+    s.sin_phi[j] = stiffness_hi(alpha_t_rad[i]);
+    s.zero[j] = 0.0;
+  }
+  table.lookup(m, s.mach.data(), s.alpha.data(), s.zero.data(), s.zero.data(), std::span<double* const>(lo.data(), n_coef),
+               aerodb::OutOfRange::kClamp);
+  table.lookup(m, s.mach.data(), s.sin_phi.data(), s.zero.data(), s.zero.data(), std::span<double* const>(hi.data(), n_coef),
+               aerodb::OutOfRange::kClamp);
+  const auto cn = static_cast<std::size_t>(ix.cn), cm = static_cast<std::size_t>(ix.cm);
+  for (std::size_t j = 0; j < m; ++j) {
+    const int i = s.lanes[j];
+    out[i] = stiffness_from(md, s.coef[cn][j], s.coef[cm][j], s.coef_hi[cn][j], s.coef_hi[cm][j], alpha_t_rad[i],
+                            qbar_pa[i], cg_x_m[i]);
+  }
 }
 
 namespace {

@@ -237,6 +237,10 @@ struct MissionBatch::Impl {
   /// its Mach number and dynamic pressure; lanes with ff_on = 0 get none (feedforward_moments()).
   std::vector<double> ff_vb_x, ff_vb_y, ff_vb_z, ff_mach, ff_qbar, ff_mom_x, ff_mom_y, ff_mom_z;
   std::vector<std::uint8_t> ff_on, ff_set;  ///< ff_set: gnc_lane set the inputs this GNC step
+  /// The stiffness schedule's refresh (feedforward_moments()): lanes due, their total angle of
+  /// attack, Mach number, CG x, and dynamic pressure now.
+  std::vector<std::uint8_t> stiff_due;
+  std::vector<double> stiff_alpha, stiff_mach, stiff_cg_x, stiff_qbar, stiff_one;
   BodyAeroScratch ff_scratch;
   std::vector<double> fin_auth_new_yz, fin_auth_new_x;  ///< control_authority()'s output for the refreshed lanes
   std::vector<double> stiffness_per_pa;  ///< [N m / rad / Pa] held aerodynamic stiffness schedule (NaN: none yet)
@@ -524,6 +528,9 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   fin_auth_due.assign(unp, 0);
   ff_on.assign(unp, 0);
   ff_set.assign(unp, 0);
+  stiff_due.assign(unp, 0);
+  for (auto* a : {&stiff_alpha, &stiff_mach, &stiff_cg_x, &stiff_qbar}) a->assign(unp, 0.0);
+  stiff_one.assign(unp, 1.0);
   stiffness_per_pa.assign(unp, kNaN);
   fin_auth_valid.assign(unp, 0);
   use_engines_for_control.assign(unp, 1);
@@ -1340,6 +1347,7 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
   geodesy_and_air_lanes();
   std::fill(ff_on.begin(), ff_on.end(), 0);
   std::fill(ff_set.begin(), ff_set.end(), 0);
+  std::fill(stiff_due.begin(), stiff_due.end(), 0);
   for (int i = 0; i < n; ++i) gnc_lane(i, t, h_gnc);
   feedforward_moments();
   const std::size_t un = static_cast<std::size_t>(n);
@@ -1408,6 +1416,15 @@ void MissionBatch::Impl::feedforward_moments() {
                          {ff_vb_x.data(), ff_vb_y.data(), ff_vb_z.data()}, ff_qbar.data(),
                          {dyn->cg_B_m(0), dyn->cg_B_m(1), dyn->cg_B_m(2)},
                          {ff_mom_x.data(), ff_mom_y.data(), ff_mom_z.data()}, ff_scratch);
+  // The stiffness schedule of the lanes due (aero_stiffness_nmprad per pascal, the same bits).
+  aero_stiffnesses_nmprad(*m.vehicle().aero_table, body_ix, n, stiff_due.data(), stiff_mach.data(), stiff_alpha.data(),
+                          stiff_one.data(), stiff_cg_x.data(), stiffness_per_pa.data(), ff_scratch);
+  for (int i = 0; i < n; ++i) {
+    const std::size_t ui = static_cast<std::size_t>(i);
+    if (!stiff_due[ui]) continue;
+    stiffness_per_pa[ui] = std::max(0.0, stiffness_per_pa[ui]);
+    stiffness[ui] = stiff_qbar[ui] * stiffness_per_pa[ui];
+  }
   for (int i = 0; i < n; ++i) {
     const std::size_t ui = static_cast<std::size_t>(i);
     if (!ff_set[ui]) continue;  // a finished lane keeps its last values
@@ -2288,10 +2305,15 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
     if (qbar_air > 100.0) {
       const bool due = std::llround(t / h_gnc) % std::max(1L, std::lround(kStiffnessPeriod_s / h_gnc)) == 0;
       if (due || !std::isfinite(stiffness_per_pa[ui])) {
-        const double alpha_t = std::acos(clamp((R_BE * unit_or(v_air, v_hat)).x(), -1.0, 1.0));
-        stiffness_per_pa[ui] = std::max(0.0, aero_stiffness_nmprad(*veh.aero_table, body_ix, mach_air, alpha_t, 1.0, cg.x()));
+        // Refreshed for all lanes due at once after the lanes' GNC (feedforward_moments()).
+        stiff_due[ui] = 1;
+        stiff_alpha[ui] = std::acos(clamp((R_BE * unit_or(v_air, v_hat)).x(), -1.0, 1.0));
+        stiff_mach[ui] = mach_air;
+        stiff_cg_x[ui] = cg.x();
+        stiff_qbar[ui] = qbar_air;
+      } else {
+        stiffness[ui] = qbar_air * stiffness_per_pa[ui];
       }
-      stiffness[ui] = qbar_air * stiffness_per_pa[ui];
     } else {
       stiffness_per_pa[ui] = kNaN;
       stiffness[ui] = 0.0;

@@ -118,5 +118,38 @@ TEST(BodyAero, TheBatchedMomentIsTheOneLaneMomentBitForBit) {
   EXPECT_EQ(nonzero, kN - 4);  // all but the lanes off, slow or without dynamic pressure
 }
 
+TEST(BodyAero, TheBatchedStiffnessIsTheOneLaneStiffnessBitForBit) {
+  // 45 lanes of total angles of attack over [0, pi] (the ends clamp the finite difference), Mach
+  // 0.1-9 (past the table: clamped), CGs along the body; lanes not due are not written.
+  const VehicleConfig& v = booster();
+  const BodyCoefficients ix = body_coefficients(*v.aero_table);
+  constexpr int kN = 45;
+  std::vector<double> mach(kN), alpha(kN), qbar(kN), cg_x(kN), out(kN, -7.0);
+  std::vector<std::uint8_t> due(kN, 1);
+  for (int i = 0; i < kN; ++i) {
+    const std::size_t u = static_cast<std::size_t>(i);
+    alpha[u] = std::numbers::pi * i / (kN - 1);
+    mach[u] = 0.1 + 0.2 * i;
+    qbar[u] = 1.0 + 300.0 * i;
+    cg_x[u] = 12.0 + 0.2 * i;
+  }
+  due[5] = due[30] = 0;
+  BodyAeroScratch scratch;
+  aero_stiffnesses_nmprad(*v.aero_table, ix, kN, due.data(), mach.data(), alpha.data(), qbar.data(), cg_x.data(),
+                          out.data(), scratch);
+  int nonzero = 0;
+  for (int i = 0; i < kN; ++i) {
+    const std::size_t u = static_cast<std::size_t>(i);
+    if (!due[u]) {
+      EXPECT_EQ(out[u], -7.0) << "lane " << i;
+      continue;
+    }
+    const double one = aero_stiffness_nmprad(*v.aero_table, ix, mach[u], alpha[u], qbar[u], cg_x[u]);
+    EXPECT_EQ(out[u], one) << "lane " << i;
+    nonzero += one != 0.0 ? 1 : 0;
+  }
+  EXPECT_GT(nonzero, kN / 2);
+}
+
 }  // namespace
 }  // namespace touchdown::core

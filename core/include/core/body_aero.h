@@ -34,12 +34,20 @@ double aero_stiffness_nmprad(const aerodb::AeroTable& table, const BodyCoefficie
 Eigen::Vector3d body_aero_moment_B_nm(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach,
                                       const Eigen::Vector3d& v_air_B, double qbar_pa, const Eigen::Vector3d& cg_B_m);
 
-/// Work arrays of body_aero_moments_B_nm (reused across calls; not shared across threads).
+/// Work arrays of body_aero_moments_B_nm and aero_stiffnesses_nmprad (reused across calls; not
+/// shared across threads).
 struct BodyAeroScratch {
   std::vector<int> lanes;
   std::vector<double> mach, alpha, zero, sin_phi, cos_phi;
-  std::array<std::vector<double>, aerodb::AeroTable::kMaxCoefficients> coef;
+  std::array<std::vector<double>, aerodb::AeroTable::kMaxCoefficients> coef, coef_hi;
 };
+
+/// aero_stiffness_nmprad for the lanes i < n with `on[i] != 0`, into out[i] (other lanes are not
+/// written), with the table lookups of all of them in two batches: the same bits lane by lane
+/// (test BodyAero.TheBatchedStiffnessIsTheOneLaneStiffnessBitForBit).
+void aero_stiffnesses_nmprad(const aerodb::AeroTable& table, const BodyCoefficients& ix, int n, const std::uint8_t* on,
+                             const double* mach, const double* alpha_t_rad, const double* qbar_pa, const double* cg_x_m,
+                             double* out, BodyAeroScratch& scratch);
 
 /// body_aero_moment_B_nm for lanes 0..n-1 of structure-of-arrays inputs, with one batched table
 /// lookup: the same bits as the one-lane function, lane by lane (test
