@@ -11,7 +11,7 @@
 //      batches of one lane (thread CPU time), and whether their records are identical. Until
 //      session 17 the batch was 8 lanes, whose per-step costs are shared by 8 lanes instead of
 //      the campaign's 128 (798 against 637 ns per evaluation): the same build read 4.35x with 8
-//      lanes and 5.3-5.7x with 128;
+//      lanes and 5.3-5.7x with 128. Measured --repeat times, the median printed (session 18);
 //   4. 2 threads vs 1 on the same runs (wall time);
 //   5. peak resident memory of a campaign process for two run counts (summary output only) on the
 //      short test mission, to show that it does not grow with the run count;
@@ -21,7 +21,8 @@
 // Options: --runs N (default 512: two chunks per thread; with fewer, the two threads' last chunks
 // end unequally and item 4 measures that: 1.76x at 256 runs where 512 gave 1.84-1.91x), --alone K
 // (runs for item 3, default the runner's chunk size; flown alone they take about 55 ms each),
-// --rss-runs A,B (default 400,1600), --campaign FILE.
+// --repeat R (item 3's measurements, default 3: the median is printed), --rss-runs A,B (default
+// 400,1600), --campaign FILE.
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -99,11 +100,13 @@ double child_peak_rss_mib(const std::string& campaign_file, std::uint64_t n_runs
 
 int main(int argc, char** argv) {
   std::uint64_t n_runs = 512, n_alone = tc::RunnerOptions{}.chunk_lanes, rss_a = 400, rss_b = 1600;
+  int repeat = 3;
   std::string campaign_file = std::string(TOUCHDOWN_SOURCE_DIR) + "/data/campaigns/default.toml";
   const std::string short_campaign = std::string(TOUCHDOWN_SOURCE_DIR) + "/tests/data/campaigns/short.toml";
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--runs")) n_runs = std::strtoull(argv[i + 1], nullptr, 10);
     else if (!std::strcmp(argv[i], "--alone")) n_alone = std::strtoull(argv[i + 1], nullptr, 10);
+    else if (!std::strcmp(argv[i], "--repeat")) repeat = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--campaign")) campaign_file = argv[i + 1];
     else if (!std::strcmp(argv[i], "--rss-runs")) std::sscanf(argv[i + 1], "%lu,%lu", &rss_a, &rss_b);
   }
@@ -136,34 +139,52 @@ int main(int argc, char** argv) {
   const tc::RunnerSummary one = run(c, dir / "one.h5", 1);
   const double wall_one = wall_s() - t0, cpu_one = process_cpu_s() - c0;
 
-  // 2 and 3: one chunk of n_alone lanes vs n_alone batches of one lane, this thread only.
+  // 2 and 3: one chunk of n_alone lanes vs n_alone batches of one lane, this thread only, measured
+  // `repeat` times back to back (batch, then the flights alone): the median ratio is printed with
+  // the others. On these shared machines one measurement moved by +-5 % between bench runs (5.24x
+  // to 5.76x for the same build, session 18), more than most changes measured with it.
   std::vector<touchdown::core::LaneInputs> lanes;
   for (std::uint64_t i = 0; i < n_alone; ++i) lanes.push_back(c.dispersions->lane_inputs(i));
-  double cpu0 = thread_cpu_s();
-  touchdown::core::MissionBatch batch(c.mission, lanes);
-  batch.run();
-  const double cpu_batch = thread_cpu_s() - cpu0;
-  const double evals_batch = static_cast<double>(batch.derivative_evaluations()) * static_cast<double>(n_alone);
-  cpu0 = thread_cpu_s();
-  double evals_alone = 0;
+  struct Item3 {
+    double cpu_batch = 0, cpu_alone = 0, evals_batch = 0, evals_alone = 0;
+  };
+  std::vector<Item3> item3;
   bool identical = true;
-  for (std::uint64_t i = 0; i < n_alone; ++i) {
-    touchdown::core::MissionBatch single(c.mission, {lanes[i]});
-    single.run();
-    evals_alone += static_cast<double>(single.derivative_evaluations());
-    const touchdown::core::MissionRecord& a = single.record(0);
-    const touchdown::core::MissionRecord& b = batch.record(static_cast<int>(i));
-    identical = identical && a.outcome == b.outcome && std::memcmp(&a.t_end_s, &b.t_end_s, sizeof(double)) == 0 &&
-                std::memcmp(&a.touchdown_north_m, &b.touchdown_north_m, sizeof(double)) == 0 &&
-                std::memcmp(&a.propellant_left_kg, &b.propellant_left_kg, sizeof(double)) == 0;
+  for (int r = 0; r < std::max(repeat, 1); ++r) {
+    Item3 m;
+    double cpu0 = thread_cpu_s();
+    touchdown::core::MissionBatch batch(c.mission, lanes);
+    batch.run();
+    m.cpu_batch = thread_cpu_s() - cpu0;
+    m.evals_batch = static_cast<double>(batch.derivative_evaluations()) * static_cast<double>(n_alone);
+    cpu0 = thread_cpu_s();
+    for (std::uint64_t i = 0; i < n_alone; ++i) {
+      touchdown::core::MissionBatch single(c.mission, {lanes[i]});
+      single.run();
+      m.evals_alone += static_cast<double>(single.derivative_evaluations());
+      const touchdown::core::MissionRecord& a = single.record(0);
+      const touchdown::core::MissionRecord& b = batch.record(static_cast<int>(i));
+      identical = identical && a.outcome == b.outcome && std::memcmp(&a.t_end_s, &b.t_end_s, sizeof(double)) == 0 &&
+                  std::memcmp(&a.touchdown_north_m, &b.touchdown_north_m, sizeof(double)) == 0 &&
+                  std::memcmp(&a.propellant_left_kg, &b.propellant_left_kg, sizeof(double)) == 0;
+    }
+    m.cpu_alone = thread_cpu_s() - cpu0;
+    item3.push_back(m);
   }
-  const double cpu_alone = thread_cpu_s() - cpu0;
+  std::vector<Item3> by_ratio = item3;
+  std::sort(by_ratio.begin(), by_ratio.end(),
+            [](const Item3& a, const Item3& b) { return a.cpu_alone / a.cpu_batch < b.cpu_alone / b.cpu_batch; });
+  const Item3& median = by_ratio[by_ratio.size() / 2];
+  const double cpu_batch = median.cpu_batch, cpu_alone = median.cpu_alone;
+  const double evals_batch = median.evals_batch, evals_alone = median.evals_alone;
+  std::string ratios;
+  for (const Item3& m : item3) ratios += (ratios.empty() ? "" : ", ") + std::to_string(m.cpu_alone / m.cpu_batch).substr(0, 4);
 
   // 6: the IMU's access pattern: per step, triads (counter 3 k + axis) of streams 100..103.
   const tc::RunNormalSource noise(c.seed, 3);
   constexpr std::uint64_t kNormals = 6000000;
   double sink = 0;
-  cpu0 = thread_cpu_s();
+  double cpu0 = thread_cpu_s();
   for (std::uint64_t k = 0; k < kNormals / 12; ++k)
     for (std::uint64_t stream = 100; stream < 104; ++stream)
       for (std::uint64_t axis = 0; axis < 3; ++axis) sink += noise.standard_normal(3, stream, 3 * k + axis);
@@ -195,10 +216,12 @@ int main(int argc, char** argv) {
               "(JSBSim: about 6,700 ns for one evaluation of a simpler model; bench/derivative_bench gives the "
               "derivative alone)\n",
               static_cast<unsigned long long>(n_alone), 1e9 * cpu_batch / evals_batch);
-  std::printf("3. batch vs one flight at a time, one core: %.2fx (%.2f s vs %.2f s thread CPU for %llu runs; "
-              "%.0f vs %.0f ns per vehicle-evaluation; records identical: %s; issue goal >= 6x)\n",
-              cpu_alone / cpu_batch, cpu_batch, cpu_alone, static_cast<unsigned long long>(n_alone),
-              1e9 * cpu_batch / evals_batch, 1e9 * cpu_alone / evals_alone, identical ? "yes" : "NO");
+  std::printf("3. batch vs one flight at a time, one core: %.2fx, the median of %zu (%s; the median's %.2f s vs %.2f s "
+              "thread CPU for %llu runs, %.0f vs %.0f ns per vehicle-evaluation); records identical: %s; issue goal "
+              ">= 6x\n",
+              cpu_alone / cpu_batch, item3.size(), ratios.c_str(), cpu_batch, cpu_alone,
+              static_cast<unsigned long long>(n_alone), 1e9 * cpu_batch / evals_batch, 1e9 * cpu_alone / evals_alone,
+              identical ? "yes" : "NO");
   std::printf("4. 2 threads vs 1 on the same %llu runs: %.2fx (%.1f s vs %.1f s wall; issue goal >= 1.9x); CPU time / "
               "wall time %.2f and %.2f (below 2 and 1: other processes held the cores, the ratio is not the code's)\n",
               static_cast<unsigned long long>(n_runs), wall_one / wall_two, wall_two, wall_one, cpu_two / wall_two,
