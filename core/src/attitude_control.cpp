@@ -8,6 +8,7 @@ namespace touchdown::core {
 void attitude_control_step(const AttitudeControlGains& g, std::size_t n, double dt_s, const AttitudeControlInputs& in,
                            const AttitudeControlState& st, const AttitudeControlOutputs& out) {
   for (std::size_t i = 0; i < n; ++i) {
+    const double wn_floor = in.wn_floor_radps ? in.wn_floor_radps[i] : g.wn_floor_radps;
     // Pointing error: rotation taking x_B = (1, 0, 0) onto d_hat. Axis x_B x d_hat = (0, -dz, dy).
     const double dn = std::sqrt(in.dir_x[i] * in.dir_x[i] + in.dir_y[i] * in.dir_y[i] + in.dir_z[i] * in.dir_z[i]);
     const double inv = dn > 0.0 ? 1.0 / dn : 0.0;
@@ -21,7 +22,7 @@ void attitude_control_step(const AttitudeControlGains& g, std::size_t n, double 
     const double i_yz = std::fmax(in.i_yy_kgm2[i], in.i_zz_kgm2[i]);
     const double aero_rate = std::sqrt(std::fmax(in.aero_stiffness_nmprad[i], 0.0) / i_yz);
     const double authority = std::sqrt(std::fmax(in.max_moment_yz_nm[i], 0.0) / (i_yz * g.error_ref_rad));
-    double wn = std::fmax(g.wn_floor_radps, g.aero_margin * aero_rate);
+    double wn = std::fmax(wn_floor, g.aero_margin * aero_rate);
     wn = std::fmin(wn, std::fmin(authority, g.wn_ceiling_radps));
     wn = std::fmax(wn, 1e-3);
     const double kp = wn * wn;

@@ -230,7 +230,7 @@ struct MissionBatch::Impl {
   std::vector<std::vector<int>> entry_engines;  ///< per lane: the entry burn's engines (failed ones replaced)
   // Control arrays (size np).
   std::vector<double> dir_x, dir_y, dir_z, roll_err, w_x, w_y, w_z, i_xx, i_yy, i_zz, stiffness, max_yz, max_x;
-  std::vector<double> int_y, int_z, mom_x, mom_y, mom_z, err_angle, wn;
+  std::vector<double> int_y, int_z, mom_x, mom_y, mom_z, err_angle, wn, wn_floor;
   std::vector<double> eng_mx, eng_my, eng_mz, fin_mx, fin_my, fin_mz, p_amb;
   std::vector<double> fin_auth_yz, fin_auth_x, ff_x, ff_y, ff_z, eng_auth_yz, cone_rad, lateral_cmd;
   /// The feedforward's inputs per lane, set by gnc_lane: the airflow the GNC believes (body axes),
@@ -519,7 +519,7 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   failures.resize(unp);
   entry_engines.assign(unp, m.entry_burn.engines);
   for (auto* a : {&dir_x, &dir_y, &dir_z, &roll_err, &w_x, &w_y, &w_z, &i_xx, &i_yy, &i_zz, &stiffness, &max_yz, &max_x,
-                  &int_y, &int_z, &mom_x, &mom_y, &mom_z, &err_angle, &wn, &eng_mx, &eng_my, &eng_mz, &fin_mx, &fin_my,
+                  &int_y, &int_z, &mom_x, &mom_y, &mom_z, &err_angle, &wn, &wn_floor, &eng_mx, &eng_my, &eng_mz, &fin_mx, &fin_my,
                   &fin_mz, &p_amb, &fin_auth_yz, &fin_auth_x, &ff_x, &ff_y, &ff_z, &eng_auth_yz, &cone_rad, &lateral_cmd,
                   &fin_auth_new_yz, &fin_auth_new_x, &ff_vb_x, &ff_vb_y, &ff_vb_z, &ff_mach, &ff_qbar, &ff_mom_x,
                   &ff_mom_y, &ff_mom_z, &truth_alt_m, &est_sl, &est_cl, &est_so, &est_co, &est_alt,
@@ -1356,23 +1356,12 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
                             max_x.data()};
   AttitudeControlState ast{int_y.data(), int_z.data()};
   AttitudeControlOutputs aout{mom_x.data(), mom_y.data(), mom_z.data(), err_angle.data(), wn.data()};
-  // Ascent gains for lanes before MECO, the descent floor after (one lane at a time: the law is a
-  // scalar loop over lanes anyway).
-  AttitudeControlGains descent_gains = m.control.gains;
-  descent_gains.wn_floor_radps = m.control.descent_wn_floor_radps;
-  for (std::size_t k = 0; k < un; ++k) {
-    auto at = [k](const double* p) { return p + k; };
-    auto at_mut = [k](double* p) { return p + k; };
-    const AttitudeControlInputs in1{at(ain.dir_x), at(ain.dir_y), at(ain.dir_z), at(ain.roll_error_rad), at(ain.w_x_radps),
-                                    at(ain.w_y_radps), at(ain.w_z_radps), at(ain.i_xx_kgm2), at(ain.i_yy_kgm2),
-                                    at(ain.i_zz_kgm2), at(ain.aero_stiffness_nmprad), at(ain.max_moment_yz_nm),
-                                    at(ain.max_moment_x_nm)};
-    const AttitudeControlState st1{at_mut(ast.integral_y_rad_s), at_mut(ast.integral_z_rad_s)};
-    const AttitudeControlOutputs out1{at_mut(aout.moment_x_nm), at_mut(aout.moment_y_nm), at_mut(aout.moment_z_nm),
-                                      at_mut(aout.error_angle_rad), at_mut(aout.wn_radps)};
-    const bool after_meco = phase[k] >= MissionPhase::meco_coast;
-    attitude_control_step(after_meco ? descent_gains : m.control.gains, 1, h_gnc, in1, st1, out1);
-  }
+  // Ascent gains for lanes before MECO, the descent floor after: a floor per lane, one call over
+  // the lanes (one lane at a time until session 18).
+  for (std::size_t k = 0; k < un; ++k)
+    wn_floor[k] = phase[k] >= MissionPhase::meco_coast ? m.control.descent_wn_floor_radps : m.control.gains.wn_floor_radps;
+  ain.wn_floor_radps = wn_floor.data();
+  attitude_control_step(m.control.gains, un, h_gnc, ain, ast, aout);
   for (int i = 0; i < n; ++i) {
     const std::size_t ui = static_cast<std::size_t>(i);
     const bool eng = use_engines_for_control[ui] != 0;

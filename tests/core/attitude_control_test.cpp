@@ -179,6 +179,38 @@ TEST(AttitudeControl, RollRateIsDamped) {
   EXPECT_LT(std::abs(r.final_roll_rate_radps), 1e-3);
 }
 
+TEST(AttitudeControl, APerLaneFloorIsEachLaneFlownWithItsOwnGains) {
+  // The mission's lanes before MECO take the ascent's bandwidth floor, those after the descent's,
+  // in one call: each lane's outputs and state are those of a call with that floor in the gains.
+  AttitudeControlGains g;
+  g.wn_floor_radps = 0.5;
+  const std::size_t n = 4;
+  std::vector<double> dx{1, 1, 1, 1}, dy{0, 0.05, 0, 0.02}, dz{0.05, 0, 0.03, 0}, roll{0, 0, 0, 0}, w0{0, 0.01, 0, 0};
+  std::vector<double> ixx(n, 1e4), iyy(n, 1e6), izz(n, 1e6), aero(n, 0.0), mmax(n, 1e7), mxmax(n, 1e4);
+  std::vector<double> floor{0.5, 3.5, 3.5, 0.5};
+  std::vector<double> iy(n, 0.01), iz(n, -0.01), mx(n), my(n), mz(n), err(n), wn(n);
+  AttitudeControlInputs in{dx.data(), dy.data(), dz.data(), roll.data(), w0.data(), w0.data(), w0.data(),
+                           ixx.data(), iyy.data(), izz.data(), aero.data(), mmax.data(), mxmax.data(), floor.data()};
+  attitude_control_step(g, n, 0.02, in, AttitudeControlState{iy.data(), iz.data()},
+                        AttitudeControlOutputs{mx.data(), my.data(), mz.data(), err.data(), wn.data()});
+  for (std::size_t i = 0; i < n; ++i) {
+    AttitudeControlGains gi = g;
+    gi.wn_floor_radps = floor[i];
+    double iy1 = 0.01, iz1 = -0.01, mx1 = 0, my1 = 0, mz1 = 0, err1 = 0, wn1 = 0;
+    const AttitudeControlInputs in1{&dx[i], &dy[i], &dz[i], &roll[i], &w0[i], &w0[i], &w0[i],
+                                    &ixx[i], &iyy[i], &izz[i], &aero[i], &mmax[i], &mxmax[i]};
+    attitude_control_step(gi, 1, 0.02, in1, AttitudeControlState{&iy1, &iz1},
+                          AttitudeControlOutputs{&mx1, &my1, &mz1, &err1, &wn1});
+    EXPECT_EQ(wn[i], wn1) << i;
+    EXPECT_EQ(my[i], my1) << i;
+    EXPECT_EQ(mz[i], mz1) << i;
+    EXPECT_EQ(iy[i], iy1) << i;
+    EXPECT_EQ(iz[i], iz1) << i;
+  }
+  EXPECT_EQ(wn[0], 0.5);  // the floor itself where neither the airflow nor the authority bind
+  EXPECT_EQ(wn[1], 3.5);
+}
+
 TEST(AttitudeControl, LanesAreIndependentAndSchedulingIsCappedByAuthority) {
   AttitudeControlGains g;
   const std::size_t n = 3;

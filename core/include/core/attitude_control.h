@@ -67,6 +67,9 @@ struct AttitudeControlInputs {
   const double* aero_stiffness_nmprad;  ///< qbar S c Cm_alpha about the CG [N m/rad], > 0 unstable (0 in vacuum)
   const double* max_moment_yz_nm;       ///< [N m] available pitch/yaw moment (e.g. T sin(delta_max) arm)
   const double* max_moment_x_nm;        ///< [N m] available roll moment
+  /// [rad/s] per-lane lowest pitch/yaw natural frequency (nullptr: gains.wn_floor_radps for all;
+  /// the mission's lanes after MECO take the descent floor, those before it the ascent's).
+  const double* wn_floor_radps = nullptr;
 };
 
 /// Per-lane controller state (arrays of n, zero-initialised by the caller at the start).
