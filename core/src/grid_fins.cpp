@@ -563,9 +563,9 @@ void GridFins::allocate(const CgArrays& cg, const std::array<const double*, 3>& 
       const double a12 = good ? s12[j] : 0.0, a13 = good ? s13[j] : 0.0, a23 = good ? s23[j] : 0.0;
       const double l11 = std::sqrt(a11);
       const double l21 = a12 / l11, l31 = a13 / l11;
-      const double l22 = std::sqrt(std::fmax(a22 - l21 * l21, reg));
+      const double l22 = std::sqrt(simd_math::max_num(a22 - l21 * l21, reg));
       const double l32 = (a23 - l31 * l21) / l22;
-      const double l33 = std::sqrt(std::fmax(a33 - l31 * l31 - l32 * l32, reg));
+      const double l33 = std::sqrt(simd_math::max_num(a33 - l31 * l31 - l32 * l32, reg));
       const double e_x = dx_[j] - m0x[j], e_y = dy_[j] - m0y[j], e_z = dz_[j] - m0z[j];
       // L z = rhs, then L^T y = z, for rhs = (0, e_y, e_z) and (e_x, 0, 0).
       const double z1 = 0.0, z2 = e_y / l22, z3 = (e_z - l32 * z2) / l33;
@@ -594,7 +594,7 @@ void GridFins::allocate(const CgArrays& cg, const std::array<const double*, 3>& 
         upy[j] = bx[j] * pyx[j] + by[j] * pyy[j] + bz[j] * pyz[j];
         url[j] = bx[j] * rlx[j] + by[j] * rly[j] + bz[j] * rlz[j];
         const double mag = std::fabs(upy[j]);
-        scale_py[j] = mag > dmax ? std::fmin(scale_py[j], dmax / mag) : scale_py[j];
+        scale_py[j] = mag > dmax ? simd_math::min_num(scale_py[j], dmax / mag) : scale_py[j];
       }
     }
     for (std::size_t k = 0; k < unf; ++k) {
@@ -604,8 +604,8 @@ void GridFins::allocate(const CgArrays& cg, const std::array<const double*, 3>& 
 #pragma omp simd
       for (std::size_t j = 0; j < nj; ++j) {
         const double room = dmax - std::copysign(1.0, url[j]) * scale_py[j] * upy[j];
-        const double r = std::fmax(0.0, room / std::fabs(url[j]));
-        scale_roll[j] = url[j] != 0.0 ? std::fmin(scale_roll[j], r) : scale_roll[j];
+        const double r = simd_math::max_num(0.0, room / std::fabs(url[j]));
+        scale_roll[j] = url[j] != 0.0 ? simd_math::min_num(scale_roll[j], r) : scale_roll[j];
       }
     }
     for (std::size_t k = 0; k < unf; ++k) {
@@ -617,7 +617,7 @@ void GridFins::allocate(const CgArrays& cg, const std::array<const double*, 3>& 
       for (std::size_t j = 0; j < nj; ++j) {
         const double next = std::clamp(scale_py[j] * upy[j] + scale_roll[j] * url[j], -dmax, dmax);
         const double step = ok[j] != 0.0 ? next : 0.0;
-        moved[j] = std::fmax(moved[j], std::fabs(step - d[j]));
+        moved[j] = simd_math::max_num(moved[j], std::fabs(step - d[j]));
         d[j] = step;
       }
     }

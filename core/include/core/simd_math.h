@@ -10,7 +10,13 @@
 // calls them vectorises like any other arithmetic, and every lane runs the same instructions
 // (results do not depend on the batch size or the lane's position). Known gap: g++ 12 vectorises
 // sincos but not yet atan2 ("no vectype for stmt" on a load in the inlined body); an atan2 loop
-// runs the inlined scalar kernel, still without the library call.
+// runs the inlined scalar kernel, still without the library call. The cause (session 18): g++ 12
+// does not vectorise std::signbit of a computed value. Written as copysign(1, x) < 0 the loop
+// vectorised, but its lanes then differed from the scalar kernel in the last bit (test
+// SimdMath.VectorisedLaneLoopMatchesScalarCallsBitForBit), so a flight's bits would depend on
+// whether its lane fell in the vector body or the remainder: not taken. Nor does g++ 12
+// vectorise std::fmax / std::fmin (it calls libm): max_num / min_num below are the same
+// functions as selects.
 //
 // Methods (references):
 // - sin/cos: Cody-Waite reduction x = n pi/2 + r, |r| <= pi/4 (W. J. Cody and W. Waite, Software
@@ -204,6 +210,11 @@ inline double atan2(double y, double x) {
   const double angle = c_hi + (a_hi + (a_lo + c_lo));
   return std::copysign(angle, y);
 }
+
+/// std::fmax and std::fmin (the other argument where one is NaN; equal arguments give b) as
+/// selects, which vectorise.
+inline double max_num(double a, double b) { return (b != b || a > b) ? a : b; }
+inline double min_num(double a, double b) { return (b != b || a < b) ? a : b; }
 
 /// Natural logarithm of x; see the file comment for the method (fdlibm e_log.c) and accuracy.
 inline double log(double x) {
