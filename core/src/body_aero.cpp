@@ -145,15 +145,16 @@ Vec3 body_aero_moment_B_nm(const aerodb::AeroTable& table, const BodyCoefficient
   return plane_moment(plane_terms(table, ix, mach, v_air_B, qbar_pa), md, cg_B_m);
 }
 
-void body_aero_moments_B_nm(const aerodb::AeroTable& table, const BodyCoefficients& ix, int n, const std::uint8_t* on,
-                            const double* mach, const std::array<const double*, 3>& v_air_B_mps, const double* qbar_pa,
-                            const std::array<const double*, 3>& cg_B_m, const std::array<double*, 3>& moment_B_nm,
-                            BodyAeroScratch& s) {
-  for (std::size_t a = 0; a < 3; ++a) std::fill(moment_B_nm[a], moment_B_nm[a] + n, 0.0);
-  const aerodb::AeroMetadata& md = table.metadata();
-  if (ix.ca < 0 || ix.cn < 0 || ix.cm < 0 || !md.mrp_B_m || n <= 0) return;
+namespace {
+
+// The plane terms of the lanes i < n with on[i], a speed of at least 1 m/s and dynamic pressure,
+// with one batched lookup (the bits of lookup_one): `emit(i, terms)` for each.
+template <typename Emit>
+void plane_terms_lanes(const aerodb::AeroTable& table, const BodyCoefficients& ix, int n, const std::uint8_t* on,
+                       const double* mach, const std::array<const double*, 3>& v_air_B_mps, const double* qbar_pa,
+                       BodyAeroScratch& s, Emit emit) {
   auto v_at = [&](int i) { return Vec3(v_air_B_mps[0][i], v_air_B_mps[1][i], v_air_B_mps[2][i]); };
-  // The lanes with a moment, and their geometry (libm's hypot and atan2, as the one-lane function).
+  // The lanes with loads, and their geometry (libm's hypot and atan2, as the one-lane functions).
   s.lanes.clear();
   for (int i = 0; i < n; ++i)
     if (on[i] && !(v_at(i).norm() < 1.0) && qbar_pa[i] > 0.0) s.lanes.push_back(i);
@@ -175,12 +176,11 @@ void body_aero_moments_B_nm(const aerodb::AeroTable& table, const BodyCoefficien
     s.sin_phi[j] = g.sin_phi;
     s.cos_phi[j] = g.cos_phi;
   }
-  // One batched lookup: the bits of lookup_one (aerodb::AeroTable::lookup).
   table.lookup(m, s.mach.data(), s.alpha.data(), s.zero.data(), s.zero.data(), std::span<double* const>(out.data(), n_coef),
                aerodb::OutOfRange::kClamp);
   const double* ca = s.coef[static_cast<std::size_t>(ix.ca)].data();
   const double* cn = s.coef[static_cast<std::size_t>(ix.cn)].data();
-  const double* cm = s.coef[static_cast<std::size_t>(ix.cm)].data();
+  const double* cm = ix.cm >= 0 ? s.coef[static_cast<std::size_t>(ix.cm)].data() : nullptr;
   for (std::size_t j = 0; j < m; ++j) {
     const int i = s.lanes[j];
     PlaneTerms p;
@@ -188,11 +188,36 @@ void body_aero_moments_B_nm(const aerodb::AeroTable& table, const BodyCoefficien
     p.cos_phi = s.cos_phi[j];
     p.ca = ca[j];
     p.cn = cn[j];
-    p.cm = cm[j];
-    p.qs = qbar_pa[i] * md.ref_area_m2;
+    p.cm = cm ? cm[j] : 0.0;
+    p.qs = qbar_pa[i] * table.metadata().ref_area_m2;
+    emit(i, p);
+  }
+}
+
+}  // namespace
+
+void body_aero_moments_B_nm(const aerodb::AeroTable& table, const BodyCoefficients& ix, int n, const std::uint8_t* on,
+                            const double* mach, const std::array<const double*, 3>& v_air_B_mps, const double* qbar_pa,
+                            const std::array<const double*, 3>& cg_B_m, const std::array<double*, 3>& moment_B_nm,
+                            BodyAeroScratch& s) {
+  for (std::size_t a = 0; a < 3; ++a) std::fill(moment_B_nm[a], moment_B_nm[a] + std::max(n, 0), 0.0);
+  const aerodb::AeroMetadata& md = table.metadata();
+  if (ix.ca < 0 || ix.cn < 0 || ix.cm < 0 || !md.mrp_B_m || n <= 0) return;
+  plane_terms_lanes(table, ix, n, on, mach, v_air_B_mps, qbar_pa, s, [&](int i, const PlaneTerms& p) {
     const Vec3 mo = plane_moment(p, md, Vec3(cg_B_m[0][i], cg_B_m[1][i], cg_B_m[2][i]));
     for (int a = 0; a < 3; ++a) moment_B_nm[static_cast<std::size_t>(a)][i] = mo[a];
-  }
+  });
+}
+
+void body_aero_forces_B_n(const aerodb::AeroTable& table, const BodyCoefficients& ix, int n, const std::uint8_t* on,
+                          const double* mach, const std::array<const double*, 3>& v_air_B_mps, const double* qbar_pa,
+                          const std::array<double*, 3>& force_B_n, BodyAeroScratch& s) {
+  for (std::size_t a = 0; a < 3; ++a) std::fill(force_B_n[a], force_B_n[a] + std::max(n, 0), 0.0);
+  if (ix.ca < 0 || ix.cn < 0 || n <= 0) return;
+  plane_terms_lanes(table, ix, n, on, mach, v_air_B_mps, qbar_pa, s, [&](int i, const PlaneTerms& p) {
+    const Vec3 f = plane_force(p);
+    for (int a = 0; a < 3; ++a) force_B_n[static_cast<std::size_t>(a)][i] = f[a];
+  });
 }
 
 Vec3 body_aero_force_B_n(const aerodb::AeroTable& table, const BodyCoefficients& ix, double mach, const Vec3& v_air_B,

@@ -171,7 +171,8 @@ struct MissionBatch::Impl {
   // In-flight wind-forecast correction (estimate_wind): per hypothesis (forecast, +1 m/s north,
   // +1 m/s east) the body-axis air velocity, and the fins' loads there; the lanes estimated.
   std::array<std::array<std::vector<double>, 3>, 3> west_vair;
-  std::vector<double> west_rho, west_mach;
+  std::vector<double> west_rho, west_mach, west_qbar;
+  std::array<std::array<std::vector<double>, 3>, 3> west_body;  ///< the body's force per hypothesis
   std::vector<std::uint8_t> west_use;
   std::vector<BodyLoads> west_loads;
   Vec3 p_launch_E;
@@ -512,6 +513,9 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
     for (auto& a : hyp) a.assign(unp, 0.0);
   west_rho.assign(unp, 0.0);
   west_mach.assign(unp, 0.0);
+  west_qbar.assign(unp, 0.0);
+  for (auto& hyp : west_body)
+    for (auto& axis : hyp) axis.assign(unp, 0.0);
   west_use.assign(unp, 0);
   for (int k = 0; k < 3; ++k) west_loads.emplace_back(np);
   boostback_cut_t.assign(unp, std::numeric_limits<double>::infinity());
@@ -1512,6 +1516,18 @@ void MissionBatch::Impl::estimate_wind(double h_est) {
     fins->add_loads({west_vair[k][0].data(), west_vair[k][1].data(), west_vair[k][2].data()}, west_rho.data(),
                     west_mach.data(), cg, west_loads[k].view());
   }
+  // The body's force for each hypothesis, all lanes at once (body_aero_force_B_n's bits).
+  for (int k = 0; k < 3; ++k) {
+    for (int i = 0; i < n; ++i) {
+      const std::size_t ui = static_cast<std::size_t>(i);
+      west_qbar[ui] = use[ui] ? 0.5 * west_rho[ui] *
+                                    Vec3(west_vair[k][0][ui], west_vair[k][1][ui], west_vair[k][2][ui]).squaredNorm()
+                              : 0.0;
+    }
+    body_aero_forces_B_n(*veh.aero_table, body_ix, n, use.data(), west_mach.data(),
+                         {west_vair[k][0].data(), west_vair[k][1].data(), west_vair[k][2].data()}, west_qbar.data(),
+                         {west_body[k][0].data(), west_body[k][1].data(), west_body[k][2].data()}, ff_scratch);
+  }
   for (int i = 0; i < n; ++i) {
     const std::size_t ui = static_cast<std::size_t>(i);
     if (!use[ui]) continue;
@@ -1519,9 +1535,7 @@ void MissionBatch::Impl::estimate_wind(double h_est) {
     const double mass_kg = x.at(kMass, i);
     Eigen::Vector2d f[3];
     for (int k = 0; k < 3; ++k) {
-      const Vec3 v_air_B(west_vair[k][0][ui], west_vair[k][1][ui], west_vair[k][2][ui]);
-      const double qbar_air = 0.5 * west_rho[ui] * v_air_B.squaredNorm();
-      const Vec3 body = body_aero_force_B_n(*veh.aero_table, body_ix, west_mach[ui], v_air_B, qbar_air);
+      const Vec3 body(west_body[k][0][ui], west_body[k][1][ui], west_body[k][2][ui]);
       const BodyLoadsView lv = west_loads[k].view();
       f[k] = Eigen::Vector2d(body.y() + lv.force_B_n[1][ui], body.z() + lv.force_B_n[2][ui]) / mass_kg;
     }

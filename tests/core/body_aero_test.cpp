@@ -118,6 +118,42 @@ TEST(BodyAero, TheBatchedMomentIsTheOneLaneMomentBitForBit) {
   EXPECT_EQ(nonzero, kN - 4);  // all but the lanes off, slow or without dynamic pressure
 }
 
+TEST(BodyAero, TheBatchedForceIsTheOneLaneForceBitForBit) {
+  // As the moment above: 37 lanes over every airflow angle and Mach 0.1-9, two lanes off and one
+  // below 1 m/s (the in-flight wind estimate takes the batch).
+  const VehicleConfig& v = booster();
+  const BodyCoefficients ix = body_coefficients(*v.aero_table);
+  constexpr int kN = 37;
+  std::array<std::vector<double>, 3> vb, fo;
+  std::vector<double> mach(kN), qbar(kN);
+  std::vector<std::uint8_t> on(kN, 1);
+  for (auto* a : {&vb, &fo})
+    for (auto& c : *a) c.assign(kN, 0.0);
+  for (int i = 0; i < kN; ++i) {
+    const std::size_t u = static_cast<std::size_t>(i);
+    const double alpha = std::numbers::pi * i / (kN - 1), phi = 1.3 * i, speed = 25.0 + 41.0 * i;
+    vb[0][u] = speed * std::cos(alpha);
+    vb[1][u] = speed * std::sin(alpha) * std::sin(phi);
+    vb[2][u] = speed * std::sin(alpha) * std::cos(phi);
+    mach[u] = 0.1 + 0.24 * i;
+    qbar[u] = 80.0 * (i + 1) * (i + 1);
+  }
+  on[2] = on[20] = 0;
+  vb[0][9] = -0.7, vb[1][9] = vb[2][9] = 0.0;
+  BodyAeroScratch scratch;
+  body_aero_forces_B_n(*v.aero_table, ix, kN, on.data(), mach.data(), {vb[0].data(), vb[1].data(), vb[2].data()},
+                       qbar.data(), {fo[0].data(), fo[1].data(), fo[2].data()}, scratch);
+  int nonzero = 0;
+  for (int i = 0; i < kN; ++i) {
+    const std::size_t u = static_cast<std::size_t>(i);
+    const Vec3 one = on[u] ? body_aero_force_B_n(*v.aero_table, ix, mach[u], Vec3(vb[0][u], vb[1][u], vb[2][u]), qbar[u])
+                           : Vec3::Zero();
+    for (int a = 0; a < 3; ++a) EXPECT_EQ(fo[static_cast<std::size_t>(a)][u], one[a]) << "lane " << i << ", axis " << a;
+    nonzero += one.norm() > 0.0 ? 1 : 0;
+  }
+  EXPECT_EQ(nonzero, kN - 3);
+}
+
 TEST(BodyAero, TheBatchedStiffnessIsTheOneLaneStiffnessBitForBit) {
   // 45 lanes of total angles of attack over [0, pi] (the ends clamp the finite difference), Mach
   // 0.1-9 (past the table: clamped), CGs along the body; lanes not due are not written.

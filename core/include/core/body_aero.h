@@ -57,6 +57,13 @@ void body_aero_moments_B_nm(const aerodb::AeroTable& table, const BodyCoefficien
                             const std::array<const double*, 3>& cg_B_m, const std::array<double*, 3>& moment_B_nm,
                             BodyAeroScratch& scratch);
 
+/// body_aero_force_B_n for lanes 0..n-1 of structure-of-arrays inputs, with one batched table
+/// lookup: the same bits as the one-lane function, lane by lane (test
+/// BodyAero.TheBatchedForceIsTheOneLaneForceBitForBit). Lanes with `on[i] == 0` get zero.
+void body_aero_forces_B_n(const aerodb::AeroTable& table, const BodyCoefficients& ix, int n, const std::uint8_t* on,
+                          const double* mach, const std::array<const double*, 3>& v_air_B_mps, const double* qbar_pa,
+                          const std::array<double*, 3>& force_B_n, BodyAeroScratch& scratch);
+
 /// [N] Aerodynamic force of the body, body axes, for the velocity relative to the air `v_air_B`.
 /// The normal force lies in the plane of x_B and the crossflow, against the crossflow for CN > 0:
 /// (-q S CA, -q S CN sin(phi), -q S CN cos(phi)) with phi = atan2(v_y, v_z), as in the dynamics.
