@@ -1783,10 +1783,11 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       set_engines(all, thr);
       // Range cutoff: predict where the booster alone would come down (coast, planned entry burn,
       // drag); MECO at the interpolated time its along-track distance past the target crosses zero.
-      // Each prediction flies the whole return (about 70 us), so they are spaced by a quarter of
-      // the time to the extrapolated crossing, between 0.5 s (the last 2 s) and 4 s: the crossing
+      // Each prediction flies the whole return (about 50 us), so they are spaced by 0.4 of the
+      // time to the extrapolated crossing, between 0.5 s (the last 1.25 s) and 6 s: the crossing
       // is always re-predicted well before it is reached, and the last interpolation spans 0.5 s
-      // as with a fixed 0.5 s period, with about 12 predictions per ascent instead of 35.
+      // as with a fixed 0.5 s period, with about 9 predictions per ascent instead of 35 (a quarter
+      // of it and at most 4 s until session 18: 12 predictions, a third of the predictor's work).
       bool range_cutoff = false;
       if (asc.meco_on_predicted_impact && ph == MissionPhase::gravity_turn && t >= asc.meco_predict_start_s) {
         if (t >= meco_planned_t[ui]) range_cutoff = true;
@@ -1808,7 +1809,7 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
           }
           last_predict_t[ui] = t;
           const double to_cross = std::isfinite(meco_planned_t[ui]) ? meco_planned_t[ui] - t : 0.0;
-          meco_next_predict_t[ui] = t + std::clamp(0.25 * to_cross, 0.5, 4.0);
+          meco_next_predict_t[ui] = t + std::clamp(0.4 * to_cross, 0.5, 6.0);
         }
       }
       // The planned cut-off time falls inside the coming GNC period: the engines are cut there.
