@@ -719,21 +719,59 @@ void GridFins::control_authority(const CgArrays& cg, const std::array<const doub
       for (std::size_t k = 0; k < unf; ++k) s.work[(l * kAxes + a) * unf + k] = dmax * u[k] / largest;
     }
   }
-  // Pass 3: the table-model moments at each pattern and its negative.
+  // Pass 3: the table-model moments at each pattern and its negative (moment_from for every query
+  // in one vectorised loop since session 18; one call per query before).
   std::size_t nq = 0;
+  for (auto* v : {&s.q_d, &s.q_kq, &s.q_rx, &s.q_ry, &s.q_rz, &s.q_ety, &s.q_etz, &s.q_mx, &s.q_my, &s.q_mz})
+    if (v->size() < s.q_alpha.size()) v->resize(s.q_alpha.size());
   for (std::size_t la = 0; la < nl * kAxes; ++la) {
     if (!s.flag[la]) continue;
     const std::size_t l = la / kAxes;
     for (std::size_t k = 0; k < unf; ++k) {
       const double d = s.work[la * unf + k];
       const std::size_t j = l * unf + k;
+      const FinFlow& f = s.flow[j];
       s.q_alpha[nq] = wrap_pi(s.alpha0[j] + d);
       s.q_alpha[nq + 1] = wrap_pi(s.alpha0[j] + -d);
-      s.q_mach[nq] = s.q_mach[nq + 1] = s.flow[j].mach;
+      s.q_mach[nq] = s.q_mach[nq + 1] = f.mach;
+      s.q_d[nq] = d;
+      s.q_d[nq + 1] = -d;
+      for (std::size_t u = nq; u < nq + 2; ++u) {
+        s.q_kq[u] = f.k;
+        s.q_rx[u] = f.r.x();
+        s.q_ry[u] = f.r.y();
+        s.q_rz[u] = f.r.z();
+        s.q_ety[u] = f.e_t.y();
+        s.q_etz[u] = f.e_t.z();
+      }
       nq += 2;
     }
   }
   lookup_queries(s, nq);
+  {
+    const double* __restrict qd = s.q_d.data();
+    const double* __restrict kq = s.q_kq.data();
+    const double* __restrict rx = s.q_rx.data();
+    const double* __restrict ry = s.q_ry.data();
+    const double* __restrict rz = s.q_rz.data();
+    const double* __restrict ety = s.q_ety.data();
+    const double* __restrict etz = s.q_etz.data();
+    const double* __restrict ca = s.q_ca.data();
+    const double* __restrict cn = s.q_cn.data();
+    double* __restrict mx = s.q_mx.data();
+    double* __restrict my = s.q_my.data();
+    double* __restrict mz = s.q_mz.data();
+#pragma omp simd
+    for (std::size_t j = 0; j < nq; ++j) {  // moment_from: r x F, F = f_x x_B + f_t e_t
+      double sn, cs, f_x, f_t;
+      simd_math::sincos(qd[j], sn, cs);
+      fin_force(kq[j], ca[j], cn[j], sn, cs, f_x, f_t);
+      const double fy = f_t * ety[j], fz = f_t * etz[j];
+      mx[j] = ry[j] * fz - rz[j] * fy;
+      my[j] = rz[j] * f_x - rx[j] * fz;
+      mz[j] = rx[j] * fy - ry[j] * f_x;
+    }
+  }
   std::size_t q = 0;
   for (std::size_t l = 0; l < nl; ++l) {
     // A lane without authority (no pattern on any axis) keeps the zeros written above.
@@ -745,10 +783,8 @@ void GridFins::control_authority(const CgArrays& cg, const std::array<const doub
       if (s.flag[l * kAxes + a]) {
         Eigen::Vector3d plus = Eigen::Vector3d::Zero(), minus = Eigen::Vector3d::Zero();
         for (std::size_t k = 0; k < unf; ++k, q += 2) {
-          const double d = s.work[(l * kAxes + a) * unf + k];
-          const FinFlow& f = s.flow[l * unf + k];
-          plus += moment_from(f, d, s.q_ca[q], s.q_cn[q]);
-          minus += moment_from(f, -d, s.q_ca[q + 1], s.q_cn[q + 1]);
+          plus += Eigen::Vector3d(s.q_mx[q], s.q_my[q], s.q_mz[q]);
+          minus += Eigen::Vector3d(s.q_mx[q + 1], s.q_my[q + 1], s.q_mz[q + 1]);
         }
         capacity = std::fabs((plus - minus).dot(kAxis[a])) / 2;
       }

@@ -243,6 +243,9 @@ class GridFins {
     std::vector<double> alpha0;      ///< [rad] atan2(-v_t, -v_x) per lane slot and fin
     std::vector<double> q_mach, q_alpha, q_beta, q_ca, q_cn;  ///< batched queries and results
     std::vector<double> q_dca, q_dcn;  ///< [1/rad] slopes along alpha (lookup_queries_with_slope)
+    /// control_authority()'s pass 3 per query: deflection, the fin's flow and geometry, and the
+    /// moment about the CG (a vectorised loop over the queries).
+    std::vector<double> q_d, q_kq, q_rx, q_ry, q_rz, q_ety, q_etz, q_mx, q_my, q_mz;
     std::vector<double> work;        ///< per-pass values (deflections, patterns)
     std::vector<std::uint8_t> flag;  ///< per-lane-slot state of the pass
     void reserve_queries(std::size_t n);
