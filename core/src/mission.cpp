@@ -1248,6 +1248,29 @@ void MissionBatch::Impl::rcs_phase_plane(int i, const Vec3& d_B, bool roll_only,
   }
   const Vec3 cg(dyn->cg_B_m(0)[i], dyn->cg_B_m(1)[i], dyn->cg_B_m(2)[i]);
   const RcsConfig& rc = rcs->config();
+  const std::size_t ui = static_cast<std::size_t>(i);
+  if (roll_only) {
+    // Roll alone (most lane-steps: the engines or fins hold pitch and yaw): only the thrusters'
+    // roll moments are needed, and the selection below reduces to its roll term (the pitch and
+    // yaw terms are zero): the same commands as the general case, without the rest of it.
+    double max_roll = 1e-9, torque_x = 0.0;
+    std::vector<Vec3>& moments = rcs_moments_scratch;
+    moments.resize(rc.thrusters.size());
+    for (std::size_t j = 0; j < rc.thrusters.size(); ++j) {
+      const Vec3 r = rc.thrusters[j].p_BoThruster_B_m - cg, f = rc.thrusters[j].direction_B * rc.thrust_n;
+      moments[j].x() = r.y() * f.z() - r.z() * f.y();  // (r x f).x()
+      max_roll = std::max(max_roll, std::fabs(moments[j].x()));
+    }
+    for (std::size_t j = 0; j < rc.thrusters.size(); ++j)
+      if (moments[j].x() > 0.5 * max_roll) torque_x += moments[j].x();
+    const double alpha = i_xx[ui] > 0.0 ? torque_x / i_xx[ui] : 0.0;
+    const RcsPhasePlane pp{cc.deadband_rad, cc.rate_deadband_radps, cc.phase_plane_gain_s, cc.slew_rate_max_radps,
+                           cc.braking_fraction};
+    const double sign_x = rcs_phase_plane_sign(pp, 0.0, w_B.x(), alpha, std::max(h_gnc, rc.min_on_time_s));
+    for (std::size_t j = 0; j < rc.thrusters.size(); ++j)
+      rcs->command(static_cast<int>(j))[i] = sign_x * moments[j].x() / max_roll > 0.5 ? 1.0 : 0.0;
+    return;
+  }
   Vec3 max_axis = Vec3::Constant(1e-9);
   std::vector<Vec3>& moments = rcs_moments_scratch;
   moments.resize(rc.thrusters.size());
@@ -1255,7 +1278,6 @@ void MissionBatch::Impl::rcs_phase_plane(int i, const Vec3& d_B, bool roll_only,
     moments[j] = (rc.thrusters[j].p_BoThruster_B_m - cg).cross(rc.thrusters[j].direction_B * rc.thrust_n);
     for (int a = 0; a < 3; ++a) max_axis[a] = std::max(max_axis[a], std::fabs(moments[j][a]));
   }
-  const std::size_t ui = static_cast<std::size_t>(i);
   const double inertia[3] = {i_xx[ui], i_yy[ui], i_zz[ui]};
   const RcsPhasePlane pp{cc.deadband_rad, cc.rate_deadband_radps, cc.phase_plane_gain_s, cc.slew_rate_max_radps,
                          cc.braking_fraction};
