@@ -380,12 +380,13 @@ TEST(Mission, StepWindowsStepCoarselyAndChangeTheLandingLittle) {
             1.0);
   // Event times: the GNC runs at 25, 10 and 5 Hz in the windows. MECO and the entry burn's end
   // are cut inside a step (at the planned time and the predicted end-speed crossing), so MECO
-  // falls within a fine step of the fine flight's (0.003 s today; cut on the 0.1 s grid it came up
-  // to a step late); the entry burn lights on its window's 0.1 s grid (0.06 s earlier today), and
-  // the landing burn where the predictor finds its point on the slightly different descent (0.36 s
-  // later today).
+  // falls within a fine step of the fine flight's (0.003 s when written; cut on the 0.1 s grid it
+  // came up to a step late); the entry burn lights on its window's 0.1 s grid, at most one step
+  // from the fine flight's (0.06 s earlier when written, one step, 0.1 s, later since session 18),
+  // and the landing burn where the predictor finds its point on the slightly different descent
+  // (0.36 s later when written).
   const std::pair<MissionEvent, double> events[] = {{MissionEvent::meco, 0.02},
-                                                    {MissionEvent::entry_burn_start, 0.1},
+                                                    {MissionEvent::entry_burn_start, 0.1 + 1e-9},
                                                     {MissionEvent::entry_burn_end, 0.1},
                                                     {MissionEvent::landing_burn_start, 0.5}};
   for (const auto& [e, tol] : events) {
