@@ -31,6 +31,32 @@ Vec3 about_x(const Vec3& v, double angle) {
   return {v.x(), c * v.y() - s * v.z(), s * v.y() + c * v.z()};
 }
 
+/// Lanes of airflows for the batched functions' tests: lane i at total angle of attack pi i/(n-1)
+/// (engine first to nose first), its crossflow turned by phi_step i about x_B, speed speed0 +
+/// speed_step i, Mach 0.1 + mach_step i, dynamic pressure qbar_scale (i + 1)^2; all lanes on.
+struct LaneAirflows {
+  std::array<std::vector<double>, 3> v_air_B;
+  std::vector<double> mach, qbar;
+  std::vector<std::uint8_t> on;
+};
+LaneAirflows lane_airflows(int n, double phi_step, double speed0, double speed_step, double mach_step, double qbar_scale) {
+  LaneAirflows a;
+  for (auto& c : a.v_air_B) c.assign(static_cast<std::size_t>(n), 0.0);
+  a.mach.assign(static_cast<std::size_t>(n), 0.0);
+  a.qbar.assign(static_cast<std::size_t>(n), 0.0);
+  a.on.assign(static_cast<std::size_t>(n), 1);
+  for (int i = 0; i < n; ++i) {
+    const std::size_t u = static_cast<std::size_t>(i);
+    const double alpha = std::numbers::pi * i / (n - 1), phi = phi_step * i, speed = speed0 + speed_step * i;
+    a.v_air_B[0][u] = speed * std::cos(alpha);
+    a.v_air_B[1][u] = speed * std::sin(alpha) * std::sin(phi);
+    a.v_air_B[2][u] = speed * std::sin(alpha) * std::cos(phi);
+    a.mach[u] = 0.1 + mach_step * i;
+    a.qbar[u] = qbar_scale * (i + 1) * (i + 1);
+  }
+  return a;
+}
+
 TEST(BodyAero, LoadsTurnWithTheCrossflowAboutTheBodyAxis) {
   // Engine first at 250 m/s with 20 m/s of crossflow, its plane turned about x_B in 30 deg steps:
   // the force and the moment about a CG on the axis turn with it (the session-12 model had the
@@ -82,19 +108,16 @@ TEST(BodyAero, TheBatchedMomentIsTheOneLaneMomentBitForBit) {
   const VehicleConfig& v = booster();
   const BodyCoefficients ix = body_coefficients(*v.aero_table);
   constexpr int kN = 61;
-  std::array<std::vector<double>, 3> vb, cg, mo;
-  std::vector<double> mach(kN), qbar(kN);
-  std::vector<std::uint8_t> on(kN, 1);
-  for (auto* a : {&vb, &cg, &mo})
+  LaneAirflows air = lane_airflows(kN, 0.7, 40.0, 37.0, 0.15, 50.0);
+  auto& vb = air.v_air_B;
+  auto& mach = air.mach;
+  auto& qbar = air.qbar;
+  auto& on = air.on;
+  std::array<std::vector<double>, 3> cg, mo;
+  for (auto* a : {&cg, &mo})
     for (auto& c : *a) c.assign(kN, 0.0);
   for (int i = 0; i < kN; ++i) {
     const std::size_t u = static_cast<std::size_t>(i);
-    const double alpha = std::numbers::pi * i / (kN - 1), phi = 0.7 * i, speed = 40.0 + 37.0 * i;
-    vb[0][u] = speed * std::cos(alpha);
-    vb[1][u] = speed * std::sin(alpha) * std::sin(phi);
-    vb[2][u] = speed * std::sin(alpha) * std::cos(phi);
-    mach[u] = 0.1 + 0.15 * i;
-    qbar[u] = 50.0 * (i + 1) * (i + 1);
     cg[0][u] = 14.0 + 0.1 * i;
     cg[1][u] = 0.01 * std::sin(i);
     cg[2][u] = -0.01 * std::cos(i);
@@ -124,20 +147,13 @@ TEST(BodyAero, TheBatchedForceIsTheOneLaneForceBitForBit) {
   const VehicleConfig& v = booster();
   const BodyCoefficients ix = body_coefficients(*v.aero_table);
   constexpr int kN = 37;
-  std::array<std::vector<double>, 3> vb, fo;
-  std::vector<double> mach(kN), qbar(kN);
-  std::vector<std::uint8_t> on(kN, 1);
-  for (auto* a : {&vb, &fo})
-    for (auto& c : *a) c.assign(kN, 0.0);
-  for (int i = 0; i < kN; ++i) {
-    const std::size_t u = static_cast<std::size_t>(i);
-    const double alpha = std::numbers::pi * i / (kN - 1), phi = 1.3 * i, speed = 25.0 + 41.0 * i;
-    vb[0][u] = speed * std::cos(alpha);
-    vb[1][u] = speed * std::sin(alpha) * std::sin(phi);
-    vb[2][u] = speed * std::sin(alpha) * std::cos(phi);
-    mach[u] = 0.1 + 0.24 * i;
-    qbar[u] = 80.0 * (i + 1) * (i + 1);
-  }
+  LaneAirflows air = lane_airflows(kN, 1.3, 25.0, 41.0, 0.24, 80.0);
+  auto& vb = air.v_air_B;
+  auto& on = air.on;
+  const auto& mach = air.mach;
+  const auto& qbar = air.qbar;
+  std::array<std::vector<double>, 3> fo;
+  for (auto& c : fo) c.assign(kN, 0.0);
   on[2] = on[20] = 0;
   vb[0][9] = -0.7, vb[1][9] = vb[2][9] = 0.0;
   BodyAeroScratch scratch;
