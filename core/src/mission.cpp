@@ -1968,14 +1968,6 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
     }
     case MissionPhase::entry_burn: {
       set_engines(entry_engines[ui], m.entry_burn.throttle);
-      update_prediction(true, 1.0);
-      const Vec3 miss = horizontal(p_target_E - predicted_impact_E[ui]);
-      const double range = std::max(horizontal(predicted_impact_E[ui] - p).norm(), 5000.0);
-      Vec3 steer = m.entry_burn.steer_gain * miss / range;
-      const double smax = std::tan(m.entry_burn.steer_max_rad);
-      if (steer.norm() > smax) steer *= smax / steer.norm();
-      // Thrust opposite to the velocity, tilted so that the burn moves the impact point toward the target.
-      d_E = unit_or(-v_hat + steer, -v_hat);
       // End speed reached after the tail-off: the run level decays with the shutdown time constant
       // tau, so the burn goes on giving (thrust/mass) x tau of velocity change after the cut (12 m/s
       // for three engines: at this speed ~150 m at the ground that the descent's fins cannot take
@@ -1991,6 +1983,21 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       const double tau_off_s = veh.engines.engine.shutdown_time_constant_s;
       const double excess_mps = speed - entry_accel * tau_off_s - m.entry_burn.end_speed_mps;
       const double speed_rate = v_hat.dot(R_EB * est.f_B_mps2 + gravitation_E(dyn->model().gravity, p));
+      // The landing point is re-predicted every second over the burn's last kEntryLatePredict_s (at
+      // the present deceleration), every entry_burn.early_predict_period_s before: the steering's
+      // early corrections are re-made anyway, its last ones are not (session 18: the drone ship at
+      // 2 s early; 2 s throughout lost 10 landings in 6000 in session 16, every second throughout
+      // was 45 predictions per run, half the predictor's work).
+      constexpr double kEntryLatePredict_s = 15.0;
+      const double t_left_s = speed_rate < 0.0 ? excess_mps / -speed_rate : std::numeric_limits<double>::infinity();
+      update_prediction(true, t_left_s > kEntryLatePredict_s ? m.entry_burn.early_predict_period_s : 1.0);
+      const Vec3 miss = horizontal(p_target_E - predicted_impact_E[ui]);
+      const double range = std::max(horizontal(predicted_impact_E[ui] - p).norm(), 5000.0);
+      Vec3 steer = m.entry_burn.steer_gain * miss / range;
+      const double smax = std::tan(m.entry_burn.steer_max_rad);
+      if (steer.norm() > smax) steer *= smax / steer.norm();
+      // Thrust opposite to the velocity, tilted so that the burn moves the impact point toward the target.
+      d_E = unit_or(-v_hat + steer, -v_hat);
       const bool speed_cut_in_period = excess_mps >= 0.0 && speed_rate < 0.0 && excess_mps < -speed_rate * h_gnc;
       // The propellant reserve is met the same way: the cut comes the tail-off's propellant (flow x
       // tau) early, so that the burn with its tail-off ends at the reserve, where the impact

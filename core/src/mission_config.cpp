@@ -170,7 +170,8 @@ void parse_entry(TomlReader& reader, const toml::table& t, EntryBurnConfig& e, i
                {"max_duration_s", &e.max_duration_s, 1.0, positive, "> 0 s", "seconds"},
                {"min_propellant_kg", &e.min_propellant_kg, 1.0, non_negative, ">= 0 kg", "propellant in kg"},
                {"steer_gain", &e.steer_gain, 1.0, non_negative, ">= 0", "gain"},
-               {"steer_max_deg", &e.steer_max_rad, kDegToRad, [](double v) { return v >= 0 && v < 45; }, "in [0, 45) deg", "degrees"}},
+               {"steer_max_deg", &e.steer_max_rad, kDegToRad, [](double v) { return v >= 0 && v < 45; }, "in [0, 45) deg", "degrees"},
+               {"early_predict_period_s", &e.early_predict_period_s, 1.0, [](double v) { return v >= 1 && v <= 5; }, "in [1, 5] s", "seconds"}},
               {"enabled", "engines"});
   read_engine_list(reader, t, "entry_burn", "engines", n_engines, e.engines);
 }

@@ -136,7 +136,7 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
                            "\"\n[launch]\nlat_deg = 95.0\nlon_deg = -80.0\n[target]\nlat_deg = 28.0\nlon_deg = -80.0\n"
                            "[ascent]\nqbar_limit_pa = -5.0\nmeco_propellant_kg = 1e4\nbogus_key = 1\ncross_track_max_deg = 12.0\n"
                            "gamma_qalpha_max_kpa_deg = -90.0\ngamma_max_aoa_low_q_deg = 20.0\n"
-                           "[coast]\nbraking_fraction = 1.5\n[entry_burn]\nengines = [1, 12]\n[descent]\nzem_gain = -1.0\nwind_forecast = \"yes\"\npredict_period_s = 0.0\npredictor_high_step_s = -6.0\n"
+                           "[coast]\nbraking_fraction = 1.5\n[entry_burn]\nengines = [1, 12]\nearly_predict_period_s = 0.5\n[descent]\nzem_gain = -1.0\nwind_forecast = \"yes\"\npredict_period_s = 0.0\npredictor_high_step_s = -6.0\n"
                            "[landing_burn]\nsensed_disturbance = 1\ngravity_turn_height_m = -10.0\nschedule_bounds_divert_only = 0\n"
                            "steer_percussion_point = \"yes\"\nrcs_pitch_yaw_assist = 2\ndivert_efficiency = 1.5\nlateral_brake_mps2 = -4.0\nlateral_brake_lag_s = -1.0\nglide_slope_deg = -1.0\n"
                            "[navigation]\ngnss_gate_reset_fixes = 2.5\ngnss_rate_before_entry_hz = 3.0\n[control]\nbraking_fraction = 1.5\n"
@@ -177,6 +177,8 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
     EXPECT_NE(what.find("landing_burn.glide_slope_deg"), std::string::npos) << what;
     EXPECT_NE(what.find("descent.predict_period_s"), std::string::npos) << what;  // session 14
     EXPECT_NE(what.find("descent.predictor_high_step_s"), std::string::npos) << what;  // session 18
+    EXPECT_NE(what.find("entry_burn.early_predict_period_s"), std::string::npos) << what;
+    EXPECT_NE(what.find("in [1, 5] s"), std::string::npos) << what;
     EXPECT_NE(what.find("in [0, 20] s (0: off)"), std::string::npos) << what;
     // Session 13: the RCS phase plane's braking curve takes a fraction of the authority.
     EXPECT_NE(what.find("coast.braking_fraction"), std::string::npos) << what;

@@ -127,6 +127,9 @@ struct EntryBurnConfig {
   double min_propellant_kg = 8000.0;  ///< [kg] cut when the propellant falls to this (landing-burn reserve)
   double steer_gain = 2.0;            ///< [-] thrust-direction correction per (predicted miss / range-to-go)
   double steer_max_rad = 0.17;        ///< [rad] largest steering angle off retrograde (10 deg)
+  /// [s] The steering re-predicts the landing point every second over the burn's last 15 s (at the
+  /// present deceleration) and this often before (1: every second throughout).
+  double early_predict_period_s = 1.0;
 };
 
 /// Aerodynamic descent: grid fins steer the booster toward the target.
