@@ -104,7 +104,8 @@ TEST(BodyAero, TheBatchedMomentIsTheOneLaneMomentBitForBit) {
   // 61 lanes (not a multiple of any vector width) of airflows from engine first to nose first, Mach
   // 0.1-9 (past the table's end: clamped), crossflow in every plane, CGs off the axis; some lanes
   // off, below 1 m/s or without dynamic pressure (zero, as the one-lane function). The GNC's
-  // feedforward takes the batch, the holdable cone the one-lane function: they must agree exactly.
+  // feedforward takes the batch; the one-lane function is the model the holdable cone's table is
+  // checked against (Mission.TheHoldableConesTableIsTheBodyMomentModel).
   const VehicleConfig& v = booster();
   const BodyCoefficients ix = body_coefficients(*v.aero_table);
   constexpr int kN = 61;
