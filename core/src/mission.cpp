@@ -235,10 +235,10 @@ struct MissionBatch::Impl {
   std::vector<double> eng_mx, eng_my, eng_mz, fin_mx, fin_my, fin_mz, p_amb;
   std::vector<double> fin_auth_yz, fin_auth_x, ff_x, ff_y, ff_z, eng_auth_yz, cone_rad, lateral_cmd;
   /// The feedforward's inputs per lane, set by gnc_lane: the airflow the GNC believes (body axes),
-  /// its Mach number and dynamic pressure; lanes with ff_on = 0 get none (feedforward_moments()).
+  /// its Mach number and dynamic pressure; lanes with ff_on = 0 get none (body_aero_lanes()).
   std::vector<double> ff_vb_x, ff_vb_y, ff_vb_z, ff_mach, ff_qbar, ff_mom_x, ff_mom_y, ff_mom_z;
   std::vector<std::uint8_t> ff_on, ff_set;  ///< ff_set: gnc_lane set the inputs this GNC step
-  /// The stiffness schedule's refresh (feedforward_moments()): lanes due, their total angle of
+  /// The stiffness schedule's refresh (body_aero_lanes()): lanes due, their total angle of
   /// attack, Mach number, CG x, and dynamic pressure now.
   std::vector<std::uint8_t> stiff_due;
   std::vector<double> stiff_alpha, stiff_mach, stiff_cg_x, stiff_qbar, stiff_one;
@@ -352,7 +352,9 @@ struct MissionBatch::Impl {
   /// est_* for lanes [0, n): the navigation estimates' geodesy and US76 in one vectorised pass (the
   /// same inline functions gnc_lane called lane by lane until session 17, the same values).
   void geodesy_and_air_lanes();
-  void feedforward_moments();
+  /// After the lanes' GNC: the feedforward moments (ff_*) and the stiffness refreshes due
+  /// (stiff_*) of all lanes, each in batched table lookups.
+  void body_aero_lanes();
   /// truth_alt_m for lanes [0, n) from the true state (vectorised).
   void truth_altitude_lanes();
   /// RCS phase plane toward body direction d_B (roll axis only: rate damping), for a GNC step h_gnc.
@@ -1249,34 +1251,16 @@ void MissionBatch::Impl::rcs_phase_plane(int i, const Vec3& d_B, bool roll_only,
   const Vec3 cg(dyn->cg_B_m(0)[i], dyn->cg_B_m(1)[i], dyn->cg_B_m(2)[i]);
   const RcsConfig& rc = rcs->config();
   const std::size_t ui = static_cast<std::size_t>(i);
-  if (roll_only) {
-    // Roll alone (most lane-steps: the engines or fins hold pitch and yaw): only the thrusters'
-    // roll moments are needed, and the selection below reduces to its roll term (the pitch and
-    // yaw terms are zero): the same commands as the general case, without the rest of it.
-    double max_roll = 1e-9, torque_x = 0.0;
-    std::vector<Vec3>& moments = rcs_moments_scratch;
-    moments.resize(rc.thrusters.size());
-    for (std::size_t j = 0; j < rc.thrusters.size(); ++j) {
-      const Vec3 r = rc.thrusters[j].p_BoThruster_B_m - cg, f = rc.thrusters[j].direction_B * rc.thrust_n;
-      moments[j].x() = r.y() * f.z() - r.z() * f.y();  // (r x f).x()
-      max_roll = std::max(max_roll, std::fabs(moments[j].x()));
-    }
-    for (std::size_t j = 0; j < rc.thrusters.size(); ++j)
-      if (moments[j].x() > 0.5 * max_roll) torque_x += moments[j].x();
-    const double alpha = i_xx[ui] > 0.0 ? torque_x / i_xx[ui] : 0.0;
-    const RcsPhasePlane pp{cc.deadband_rad, cc.rate_deadband_radps, cc.phase_plane_gain_s, cc.slew_rate_max_radps,
-                           cc.braking_fraction};
-    const double sign_x = rcs_phase_plane_sign(pp, 0.0, w_B.x(), alpha, std::max(h_gnc, rc.min_on_time_s));
-    for (std::size_t j = 0; j < rc.thrusters.size(); ++j)
-      rcs->command(static_cast<int>(j))[i] = sign_x * moments[j].x() / max_roll > 0.5 ? 1.0 : 0.0;
-    return;
-  }
+  // Roll alone (most lane-steps: the engines or fins hold pitch and yaw) needs only the roll axis:
+  // the pitch and yaw terms of the selection below are then zero (session 18; before, every axis
+  // was worked out each time, about 1 % of a campaign's CPU).
+  const int n_axes = roll_only ? 1 : 3;
   Vec3 max_axis = Vec3::Constant(1e-9);
   std::vector<Vec3>& moments = rcs_moments_scratch;
   moments.resize(rc.thrusters.size());
   for (std::size_t j = 0; j < rc.thrusters.size(); ++j) {
     moments[j] = (rc.thrusters[j].p_BoThruster_B_m - cg).cross(rc.thrusters[j].direction_B * rc.thrust_n);
-    for (int a = 0; a < 3; ++a) max_axis[a] = std::max(max_axis[a], std::fabs(moments[j][a]));
+    for (int a = 0; a < n_axes; ++a) max_axis[a] = std::max(max_axis[a], std::fabs(moments[j][a]));
   }
   const double inertia[3] = {i_xx[ui], i_yy[ui], i_zz[ui]};
   const RcsPhasePlane pp{cc.deadband_rad, cc.rate_deadband_radps, cc.phase_plane_gain_s, cc.slew_rate_max_radps,
@@ -1288,8 +1272,7 @@ void MissionBatch::Impl::rcs_phase_plane(int i, const Vec3& d_B, bool roll_only,
   // diagonal body axis, which per-axis limits made at sqrt(2) times the slew rate with twice the
   // nitrogen (session 17: dispersed RTLS runs ran out of it).
   Vec3 torque_sign = Vec3::Zero();
-  for (int a = 0; a < 3; ++a) {
-    if (roll_only && a != 0) continue;
+  for (int a = 0; a < n_axes; ++a) {
     // Angular acceleration of a firing on this axis alone (the thrusters selected below).
     double torque = 0.0;
     for (const Vec3& mj : moments) {
@@ -1303,7 +1286,7 @@ void MissionBatch::Impl::rcs_phase_plane(int i, const Vec3& d_B, bool roll_only,
   // points along the wanted torque signs (each fired thruster helps; cross terms cancel in pairs).
   for (std::size_t j = 0; j < rc.thrusters.size(); ++j) {
     double score = 0;
-    for (int a = 0; a < 3; ++a) score += torque_sign[a] * moments[j][a] / max_axis[a];
+    for (int a = 0; a < n_axes; ++a) score += torque_sign[a] * moments[j][a] / max_axis[a];
     rcs->command(static_cast<int>(j))[i] = score > 0.5 ? 1.0 : 0.0;
   }
 }
@@ -1375,7 +1358,7 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
   std::fill(ff_set.begin(), ff_set.end(), 0);
   std::fill(stiff_due.begin(), stiff_due.end(), 0);
   for (int i = 0; i < n; ++i) gnc_lane(i, t, h_gnc);
-  feedforward_moments();
+  body_aero_lanes();
   const std::size_t un = static_cast<std::size_t>(n);
   AttitudeControlInputs ain{dir_x.data(), dir_y.data(), dir_z.data(), roll_err.data(), w_x.data(), w_y.data(),
                             w_z.data(), i_xx.data(), i_yy.data(), i_zz.data(), stiffness.data(), max_yz.data(),
@@ -1423,7 +1406,7 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
   }
 }
 
-void MissionBatch::Impl::feedforward_moments() {
+void MissionBatch::Impl::body_aero_lanes() {
   // The body's aerodynamic moment at the airflow each lane's GNC believes (body_aero_moment_B_nm,
   // the same bits, with the table lookups of all lanes in one batch: session 18; one at a time in
   // gnc_lane they were about 1.5 % of a campaign's CPU). The feedforward cancels its pitch/yaw part.
@@ -2320,7 +2303,7 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
   // matters most in the last seconds: at 20 m/s of descent an 8 m/s surface wind is a 20 deg
   // crossflow on the 41 m body.
   {
-    // (The moment itself for all lanes at once after the lanes' GNC: feedforward_moments().)
+    // (The moment itself for all lanes at once after the lanes' GNC: body_aero_lanes().)
     const Vec3 v_air_B = R_BE * v_air;
     ff_on[ui] = rcs_hold ? 0 : 1;
     ff_set[ui] = 1;
@@ -2338,7 +2321,7 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
     if (qbar_air > 100.0) {
       const bool due = std::llround(t / h_gnc) % std::max(1L, std::lround(kStiffnessPeriod_s / h_gnc)) == 0;
       if (due || !std::isfinite(stiffness_per_pa[ui])) {
-        // Refreshed for all lanes due at once after the lanes' GNC (feedforward_moments()).
+        // Refreshed for all lanes due at once after the lanes' GNC (body_aero_lanes()).
         stiff_due[ui] = 1;
         stiff_alpha[ui] = std::acos(clamp((R_BE * unit_or(v_air, v_hat)).x(), -1.0, 1.0));
         stiff_mach[ui] = mach_air;
