@@ -565,6 +565,49 @@ std::string summary_line(const RunnerSummary& s) {
 // =============================================================================================
 // The runner.
 
+std::size_t balanced_chunk_lanes(std::uint64_t runs_left, std::span<const ThreadLoad> loads, std::size_t me,
+                                 double now_s, std::size_t chunk_lanes) {
+  TOUCHDOWN_CHECK(me < loads.size(), me, loads.size());
+  if (runs_left == 0) return 0;
+  // Each thread's seconds per run and the time it is free again.
+  double sum_rate = 0.0;
+  int n_rated = 0;
+  for (const ThreadLoad& l : loads)
+    if (l.s_per_run > 0.0) sum_rate += l.s_per_run, ++n_rated;
+  const double fallback = n_rated > 0 ? sum_rate / n_rated : 1.0;  // no rate yet: one run per unit of time
+  struct Free {
+    double at, s_per_run;
+  };
+  std::vector<Free> free(loads.size());
+  for (std::size_t j = 0; j < loads.size(); ++j) {
+    const ThreadLoad& l = loads[j];
+    const double spr = l.s_per_run > 0.0 ? l.s_per_run : fallback;
+    double at = now_s;
+    if (j != me && l.lanes > 0)
+      at = n_rated > 0 ? std::max(now_s, l.started_s + static_cast<double>(l.lanes) * spr)
+                       : now_s + static_cast<double>(l.lanes) * spr;
+    free[j] = {at, spr};
+  }
+  // The common end time T: runs_left = sum over the threads free before T of (T - at) / s_per_run.
+  std::vector<Free> sorted = free;
+  std::sort(sorted.begin(), sorted.end(), [](const Free& a, const Free& b) { return a.at < b.at; });
+  double rate_sum = 0.0, weighted_at = 0.0, end_s = now_s;
+  for (std::size_t k = 0; k < sorted.size(); ++k) {
+    rate_sum += 1.0 / sorted[k].s_per_run;
+    weighted_at += sorted[k].at / sorted[k].s_per_run;
+    end_s = (static_cast<double>(runs_left) + weighted_at) / rate_sum;
+    if (k + 1 == sorted.size() || end_s <= sorted[k + 1].at) break;
+  }
+  const double mine = (end_s - now_s) / free[me].s_per_run;
+  // Whole blocks, to the nearest: rounding up by most of a block overloads a slow thread, and what
+  // rounding down leaves over is taken by the first thread free.
+  const double block = static_cast<double>(kMinChunkLanes);
+  std::uint64_t share = mine > block ? static_cast<std::uint64_t>(std::max(1.0, std::round(mine / block))) * kMinChunkLanes
+                                     : static_cast<std::uint64_t>(std::max(1.0, std::ceil(mine - 1e-9)));
+  share = std::min<std::uint64_t>(share, runs_left);
+  return static_cast<std::size_t>(std::min<std::uint64_t>(share, chunk_lanes));
+}
+
 RunnerSummary run_campaign(const Campaign& c, const RunnerOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   if (o.chunk_lanes < 1) throw InputError("--chunk-lanes = 0: must be >= 1");
@@ -627,15 +670,27 @@ RunnerSummary run_campaign(const Campaign& c, const RunnerOptions& o) {
       const RunSet done_before = writer.completed();  // a copy: the workers read it while the main thread writes
       std::mutex cursor_mutex;
       std::uint64_t cursor = begin + (o.shard.index + o.shard.count - begin % o.shard.count) % o.shard.count;
-      auto grab = [&](std::vector<std::uint64_t>& runs) {
+      // The end-of-round balancing's view (under cursor_mutex): each thread's chunk in flight and
+      // its seconds per run so far.
+      std::vector<ThreadLoad> loads(static_cast<std::size_t>(threads));
+      std::vector<double> flown_s(loads.size(), 0.0), flown_runs(loads.size(), 0.0);
+      const auto now_s = [] {
+        return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+      };
+      auto grab = [&](std::vector<std::uint64_t>& runs, int thread) {
         runs.clear();
         std::lock_guard<std::mutex> lock(cursor_mutex);
-        // Balance the end of the round: at most an equal share of what is left per thread, in
-        // whole SIMD blocks of kMinChunkLanes lanes once the share is that large.
+        const double now = now_s();
+        const std::size_t me = static_cast<std::size_t>(thread);
+        ThreadLoad& mine = loads[me];
+        if (mine.lanes > 0) {  // the chunk this thread has just flown (and, on the main thread, written)
+          flown_s[me] += now - mine.started_s;
+          flown_runs[me] += static_cast<double>(mine.lanes);
+          mine.s_per_run = flown_s[me] / flown_runs[me];
+          mine.lanes = 0;
+        }
         const std::uint64_t left = cursor < end ? (end - cursor + o.shard.count - 1) / o.shard.count : 0;
-        std::uint64_t share = (left + static_cast<std::uint64_t>(threads) - 1) / static_cast<std::uint64_t>(threads);
-        if (share > kMinChunkLanes) share = (share + kMinChunkLanes - 1) / kMinChunkLanes * kMinChunkLanes;
-        const std::size_t target = std::min<std::size_t>(o.chunk_lanes, std::max<std::uint64_t>(share, 1));
+        const std::size_t target = balanced_chunk_lanes(left, loads, me, now, o.chunk_lanes);
         std::size_t n_traj = 0;
         for (; cursor < end && runs.size() < target; cursor += o.shard.count) {
           if (done_before.contains(cursor)) continue;
@@ -644,6 +699,8 @@ RunnerSummary run_campaign(const Campaign& c, const RunnerOptions& o) {
           n_traj += traj ? 1 : 0;
           runs.push_back(cursor);
         }
+        mine.lanes = runs.size();
+        mine.started_s = now;
       };
 
       std::mutex queue_mutex;
@@ -692,7 +749,7 @@ RunnerSummary run_campaign(const Campaign& c, const RunnerOptions& o) {
         std::vector<std::uint64_t> runs;
         try {
           while (!g_stop.load()) {
-            grab(runs);
+            grab(runs, omp_get_thread_num());
             if (runs.empty()) break;
             std::unique_ptr<ChunkResult> result = fly_chunk(c, columns, runs);
             {

@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <cstring>
 #include <filesystem>
 #include <string>
@@ -155,6 +157,109 @@ TEST(WilsonInterval, MatchesNewcombesTable) {
   check(15, 148, 0.0624, 0.1605);
   check(0, 20, 0.0, 0.1611);
   check(1, 29, 0.0061, 0.1718);
+}
+
+TEST(ChunkBalancing, SharesTheOutstandingWorkIncludingTheChunksInFlight) {
+  constexpr double kSpr = 0.01;  // [s] per run
+  using Loads = std::vector<tc::ThreadLoad>;
+  const auto lanes = [](std::uint64_t left, const Loads& loads, double now, std::size_t chunk = 128) {
+    return tc::balanced_chunk_lanes(left, loads, 0, now, chunk);
+  };
+  // Far from the end: whole chunks.
+  EXPECT_EQ(lanes(10000, Loads{{0, 0, kSpr}, {128, 0, kSpr}}, 0.0), 128u);
+  // 128 runs left, the other thread's 128-run chunk just begun: all 128 (an equal share of the runs
+  // left alone would be 64).
+  EXPECT_EQ(lanes(128, Loads{{0, 0, kSpr}, {128, 5.0, kSpr}}, 5.0), 128u);
+  // Its chunk 90 % done, 0.128 s to go: (128 + 12.8) / 2 = 70.4, the nearest whole block of 8: 72.
+  EXPECT_EQ(lanes(128, Loads{{0, 0, kSpr}, {128, 5.0, kSpr}}, 5.0 + 1.152), 72u);
+  // It is past its expected end: it is taken to be free now, an equal share.
+  EXPECT_EQ(lanes(128, Loads{{0, 0, kSpr}, {128, 5.0, kSpr}}, 9.0), 64u);
+  // The other thread flies twice as fast, free now: a third of the runs left (42.7 -> 40).
+  EXPECT_EQ(lanes(128, Loads{{0, 0, kSpr}, {0, 0, kSpr / 2}}, 9.0), 40u);
+  // This thread has no rate yet: it takes the mean of the others'.
+  EXPECT_EQ(lanes(128, Loads{{0, 0, 0.0}, {128, 5.0, kSpr}}, 5.0), 128u);
+  // No rate measured at all: the chunk in flight counts in full, whatever its age.
+  EXPECT_EQ(lanes(128, Loads{{0, 0, 0.0}, {128, 5.0, 0.0}}, 100.0), 128u);
+  // Three threads, one 64-run chunk just begun: its 64 runs to go are more than an equal share of
+  // all (53.3), so the two free threads share the 96 runs left.
+  EXPECT_EQ(lanes(96, Loads{{0, 0, kSpr}, {64, 1.0, kSpr}, {0, 0, kSpr}}, 1.0), 48u);
+  // ... and with 192 left they share the 256 outstanding: 85.3 -> 88.
+  EXPECT_EQ(lanes(192, Loads{{0, 0, kSpr}, {64, 1.0, kSpr}, {0, 0, kSpr}}, 1.0), 88u);
+  // Small shares are not rounded up to a block; never more than the runs left or the chunk size.
+  EXPECT_EQ(lanes(12, Loads{{0, 0, kSpr}, {0, 0, kSpr}}, 0.0), 6u);
+  EXPECT_EQ(lanes(5, Loads{{0, 0, kSpr}, {0, 0, kSpr}}, 0.0), 3u);
+  EXPECT_EQ(lanes(1, Loads{{0, 0, kSpr}, {128, 5.0, kSpr}}, 5.0), 1u);
+  EXPECT_EQ(lanes(0, Loads{{0, 0, kSpr}, {128, 5.0, kSpr}}, 5.0), 0u);
+  EXPECT_EQ(lanes(128, Loads{{0, 0, kSpr}, {128, 5.0, kSpr}}, 5.0, 32), 32u);
+  EXPECT_EQ(lanes(7, Loads{{0, 0, kSpr}}, 0.0), 7u);  // one thread: all of it
+}
+
+TEST(ChunkBalancing, ThreadsEndARoundTogetherWithoutFragments) {
+  // The runner's grab loop, simulated: each thread takes a chunk when it is free; a chunk of n runs
+  // takes n times its thread's cost per run plus a fixed overhead. The schedule should end the
+  // threads together without small chunks.
+  constexpr double kOverhead_s = 0.02;
+  struct Sim {
+    std::vector<std::size_t> chunks;
+    double end_gap_s = 0.0, makespan_s = 0.0;
+  };
+  const auto simulate = [&](std::uint64_t n_runs, const std::vector<double>& cost) {
+    const std::size_t n = cost.size();
+    Sim sim;
+    constexpr std::size_t kMaxThreads = 4;
+    std::vector<tc::ThreadLoad> loads(n);
+    std::array<double, kMaxThreads> free_at{}, flown_s{}, flown_runs{};
+    std::array<bool, kMaxThreads> done{};
+    std::uint64_t left = n_runs;
+    for (;;) {
+      std::size_t t = n;  // the next thread free
+      for (std::size_t j = 0; j < n; ++j)
+        if (!done[j] && (t == n || free_at[j] < free_at[t])) t = j;
+      if (t == n) break;
+      const double now = free_at[t];
+      if (loads[t].lanes > 0) {
+        flown_s[t] += now - loads[t].started_s;
+        flown_runs[t] += static_cast<double>(loads[t].lanes);
+        loads[t].s_per_run = flown_s[t] / flown_runs[t];
+        loads[t].lanes = 0;
+      }
+      const std::size_t lanes = tc::balanced_chunk_lanes(left, loads, t, now, 128);
+      if (lanes == 0) {
+        done[t] = true;
+        continue;
+      }
+      left -= lanes;
+      sim.chunks.push_back(lanes);
+      loads[t].lanes = lanes;
+      loads[t].started_s = now;
+      free_at[t] = now + static_cast<double>(lanes) * cost[t] + kOverhead_s;
+    }
+    sim.makespan_s = *std::max_element(free_at.begin(), free_at.begin() + static_cast<std::ptrdiff_t>(n));
+    sim.end_gap_s = sim.makespan_s - *std::min_element(free_at.begin(), free_at.begin() + static_cast<std::ptrdiff_t>(n));
+    return sim;
+  };
+  // Equal threads: 512 runs are four chunks of 128 and end together (an equal share of the runs
+  // left alone gave 128, 128, 128, 64, 32, 16, 8, 8).
+  const Sim equal = simulate(512, std::vector<double>(2, 0.01));
+  EXPECT_EQ(equal.chunks, (std::vector<std::size_t>{128, 128, 128, 128}));
+  EXPECT_LT(equal.end_gap_s, 1e-9);
+  // One thread 20 % slower (of two, and of three): the round ends within about a block of 8 runs
+  // plus an overhead of each other, and within 3 % of an even split of the work. Two threads take
+  // no chunk smaller than a block (three split the last block in two).
+  const std::vector<std::vector<double>> costs{{0.01, 0.012}, {0.012, 0.01}, {0.01, 0.01, 0.012}};
+  for (const std::vector<double>& cost : costs) {
+    double rate = 0.0;
+    for (double c : cost) rate += 1.0 / c;
+    const double ideal_s = 512.0 / rate;
+    const Sim uneven = simulate(512, cost);
+    std::string seq;
+    for (std::size_t c : uneven.chunks) seq += std::to_string(c) + " ";
+    EXPECT_LT(uneven.end_gap_s, 8 * 0.012 + kOverhead_s) << seq;
+    EXPECT_LT(uneven.makespan_s, 1.03 * ideal_s + 2 * kOverhead_s) << seq << uneven.makespan_s << " vs " << ideal_s;
+    if (cost.size() == 2) {
+      EXPECT_GE(*std::min_element(uneven.chunks.begin(), uneven.chunks.end()), 8u) << seq;
+    }
+  }
 }
 
 TEST(CampaignOptions, ParsesShardsAndTrajectorySelections) {

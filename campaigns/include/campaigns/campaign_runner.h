@@ -21,9 +21,10 @@
 ///   threads or chunks.
 /// - Chunks. Within a round each thread takes the next up to `chunk_lanes` runs (ascending, of
 ///   its shard, not yet in the file) and flies them as one MissionBatch; near the end of a round
-///   chunks shrink to an equal share of the runs left per thread (in multiples of 8 lanes while
-///   the share exceeds 8) so the threads finish together, and a chunk holds at most
-///   kMaxTrajectoryLanesPerChunk runs that record a trajectory (bounded memory).
+///   chunks shrink to an equal share per thread of the work outstanding, the runs left plus what
+///   the other threads' chunks in flight have still to fly (balanced_chunk_lanes), so the threads
+///   finish together, and a chunk holds at most kMaxTrajectoryLanesPerChunk runs that record a
+///   trajectory (bounded memory).
 /// - Shards. `--shard K/N` flies the runs i with i % N == K (interleaved, so every shard is a
 ///   uniform sample of the campaign and shards take equal time); `touchdown merge` joins them.
 ///
@@ -62,6 +63,28 @@ inline constexpr std::size_t kMaxTrajectoryLanesPerChunk = 16;
 /// SIMD block of the mission engine's lanes: chunks made smaller by the end-of-round balancing are
 /// rounded up to a multiple of it once an equal share per thread exceeds it.
 inline constexpr std::size_t kMinChunkLanes = 8;
+
+/// A thread of the runner as the end-of-round balancing sees it.
+struct ThreadLoad {
+  std::size_t lanes = 0;  ///< runs of its chunk in flight (0: none)
+  double started_s = 0;   ///< [s] steady-clock time that chunk started
+  double s_per_run = 0;   ///< [s] per run of the chunks it has flown (0: none yet)
+};
+
+/// Lanes of the next chunk of thread `me` of `loads` (at most `chunk_lanes` and `runs_left`), so
+/// that the threads end the round together: the runs left are shared out as water fills a vessel,
+/// each thread taking what it can fly, at its own seconds per run, until the common end time, after
+/// the chunk it is flying (`me` is between chunks). A thread's rate is its own, else the mean of the
+/// threads that have one; with none yet, all fly at one rate and a chunk in flight counts in full.
+/// Rounded to whole SIMD blocks of kMinChunkLanes lanes when larger than one.
+///
+/// Counting the chunks in flight matters at the end of a round. With 128 runs left and the other
+/// thread's 128-run chunk just begun, an equal share of the runs left alone is 64. The thread taking
+/// it would then take 32, 16, 8 and 8 while the other finished its chunk: smaller batches, which cost
+/// more per run. 2 threads took 4 % more CPU than 1 on 512 runs that way (session 19). The share of
+/// the outstanding work is all 128.
+std::size_t balanced_chunk_lanes(std::uint64_t runs_left, std::span<const ThreadLoad> loads, std::size_t me,
+                                 double now_s, std::size_t chunk_lanes);
 /// Width of the `reason` text column [bytes].
 inline constexpr std::size_t kReasonBytes = 256;
 
