@@ -12,7 +12,8 @@
 //      session 17 the batch was 8 lanes, whose per-step costs are shared by 8 lanes instead of
 //      the campaign's 128 (798 against 637 ns per evaluation): the same build read 4.35x with 8
 //      lanes and 5.3-5.7x with 128. Measured --repeat times, the median printed (session 18);
-//   4. 2 threads vs 1 on the same runs (wall time);
+//   4. 2 threads vs 1 on the same runs (wall time), measured --repeat times in alternation, the
+//      median printed (session 19; item 1 is the median's 2-thread run);
 //   5. peak resident memory of a campaign process for two run counts (summary output only) on the
 //      short test mission, to show that it does not grow with the run count;
 //   6. the cost of one sensor-noise normal (RunNormalSource: Philox4x64-10 block + inverse CDF),
@@ -21,7 +22,7 @@
 // Options: --runs N (default 512: two chunks per thread; with fewer, the two threads' last chunks
 // end unequally and item 4 measures that: 1.76x at 256 runs where 512 gave 1.84-1.91x), --alone K
 // (runs for item 3, default the runner's chunk size; flown alone they take about 55 ms each),
-// --repeat R (item 3's measurements, default 3: the median is printed), --rss-runs A,B (default
+// --repeat R (items 3 and 4's measurements, default 3: the medians are printed), --rss-runs A,B (default
 // 400,1600), --campaign FILE.
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -131,13 +132,36 @@ int main(int argc, char** argv) {
     warm.n_runs = 64;
     (void)run(warm, dir / "warm.h5", 2);
   }
-  double t0 = wall_s(), c0 = process_cpu_s();
-  const tc::RunnerSummary two = run(c, dir / "two.h5", 2);
-  const double wall_two = wall_s() - t0, cpu_two = process_cpu_s() - c0;
-  t0 = wall_s();
-  c0 = process_cpu_s();
-  const tc::RunnerSummary one = run(c, dir / "one.h5", 1);
-  const double wall_one = wall_s() - t0, cpu_one = process_cpu_s() - c0;
+  // Measured `repeat` times in alternation (2 threads, then 1), the median ratio printed with the
+  // others and item 1 from the median's 2-thread run: one measurement moved by +-5 %, like item 3's
+  // (session 19).
+  struct Item4 {
+    double wall_two = 0, cpu_two = 0, wall_one = 0, cpu_one = 0;
+  };
+  std::vector<Item4> item4;
+  tc::RunnerSummary two;
+  for (int r = 0; r < std::max(repeat, 1); ++r) {
+    Item4 m;
+    double t0 = wall_s(), c0 = process_cpu_s();
+    two = run(c, dir / "two.h5", 2);
+    m.wall_two = wall_s() - t0;
+    m.cpu_two = process_cpu_s() - c0;
+    t0 = wall_s();
+    c0 = process_cpu_s();
+    (void)run(c, dir / "one.h5", 1);
+    m.wall_one = wall_s() - t0;
+    m.cpu_one = process_cpu_s() - c0;
+    item4.push_back(m);
+  }
+  std::vector<Item4> by_speedup = item4;
+  std::sort(by_speedup.begin(), by_speedup.end(),
+            [](const Item4& a, const Item4& b) { return a.wall_one / a.wall_two < b.wall_one / b.wall_two; });
+  const Item4& median4 = by_speedup[by_speedup.size() / 2];
+  const double wall_two = median4.wall_two, cpu_two = median4.cpu_two;
+  const double wall_one = median4.wall_one, cpu_one = median4.cpu_one;
+  std::string speedups;
+  for (const Item4& m : item4)
+    speedups += (speedups.empty() ? "" : ", ") + std::to_string(m.wall_one / m.wall_two).substr(0, 4);
 
   // 2 and 3: one chunk of n_alone lanes vs n_alone batches of one lane, this thread only, measured
   // `repeat` times back to back (batch, then the flights alone): the median ratio is printed with
@@ -208,8 +232,8 @@ int main(int argc, char** argv) {
 
   std::printf("campaign_bench: %s, %llu runs (summary output)\n", campaign_file.c_str(),
               static_cast<unsigned long long>(n_runs));
-  std::printf("1. throughput, 2 threads: %.2f runs/s (%.1f s wall); 10,000 runs would take %.0f s wall "
-              "(issue goal <= 30 s, at most 60 s)\n",
+  std::printf("1. throughput, 2 threads: %.2f runs/s (%.1f s wall, item 4's median run); 10,000 runs would take "
+              "%.0f s wall (issue goal <= 30 s, at most 60 s)\n",
               static_cast<double>(n_runs) / wall_two, wall_two, 10000.0 * wall_two / static_cast<double>(n_runs));
   std::printf("   outcomes: %s\n", tc::summary_line(two).c_str());
   std::printf("2. whole mission step per vehicle per derivative evaluation (1 thread, %llu-lane chunk): %.0f ns "
@@ -222,10 +246,11 @@ int main(int argc, char** argv) {
               cpu_alone / cpu_batch, item3.size(), ratios.c_str(), cpu_batch, cpu_alone,
               static_cast<unsigned long long>(n_alone), 1e9 * cpu_batch / evals_batch, 1e9 * cpu_alone / evals_alone,
               identical ? "yes" : "NO");
-  std::printf("4. 2 threads vs 1 on the same %llu runs: %.2fx (%.1f s vs %.1f s wall; issue goal >= 1.9x); CPU time / "
-              "wall time %.2f and %.2f (below 2 and 1: other processes held the cores, the ratio is not the code's)\n",
-              static_cast<unsigned long long>(n_runs), wall_one / wall_two, wall_two, wall_one, cpu_two / wall_two,
-              cpu_one / wall_one);
+  std::printf("4. 2 threads vs 1 on the same %llu runs: %.2fx, the median of %zu (%s; the median's %.2f s vs %.2f s "
+              "wall; issue goal >= 1.9x); CPU time / wall time %.2f and %.2f (below 2 and 1: other processes held "
+              "the cores, the ratio is not the code's)\n",
+              static_cast<unsigned long long>(n_runs), wall_one / wall_two, item4.size(), speedups.c_str(), wall_two,
+              wall_one, cpu_two / wall_two, cpu_one / wall_one);
   std::printf("5. peak RSS of a campaign process (short test mission, summary output, 2 threads): %.0f MiB for "
               "%llu runs, %.0f MiB for %llu runs (flat in the run count; issue: < 1 GiB for 100,000 runs); "
               "this process: %.0f MiB\n",
@@ -247,6 +272,5 @@ int main(int argc, char** argv) {
               "draws %.0f: %.1f ms per run (checksum %.3f)\n",
               ns_normal, ns_normal_triads, ns_normal / ns_normal_triads, sink == sink_triads ? "yes" : "NO", steps,
               draws, draws * ns_normal_triads * 1e-6, sink);
-  (void)one;
   return 0;
 }
