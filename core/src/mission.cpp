@@ -224,6 +224,7 @@ struct MissionBatch::Impl {
   /// Non-gravitational, non-thrust acceleration sensed in the landing burn (G axes, filtered).
   std::vector<Vec3> a_ext_sensed_G;
   std::vector<int> cone_prev_deg;  ///< holdable cone of the lane's last GNC step [deg] (-1: none)
+  std::array<double, 31> cone_cos{};  ///< cos of the holdable cone's whole degrees 0..30
   std::vector<Vec3> boostback_dir_E;      ///< horizontal thrust direction of the boostback (last solve)
   std::vector<double> boostback_cut_t;    ///< [s] planned boostback cutoff (last solve)
   std::vector<std::size_t> next_failure;
@@ -509,6 +510,7 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   boostback_dir_E.assign(unp, Vec3::Zero());
   a_ext_sensed_G.assign(unp, Vec3(kNaN, kNaN, kNaN));
   cone_prev_deg.assign(unp, -1);
+  for (std::size_t d = 0; d < cone_cos.size(); ++d) cone_cos[d] = std::cos(static_cast<double>(d) * std::numbers::pi / 180.0);
   forecast_wind.assign(unp, nullptr);
   forecast_profiles.assign(unp, WindProfile::calm());
   for (auto& hyp : west_vair)
@@ -1864,7 +1866,8 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
         d_E = -v_hat;
       }
       const Vec3 x_B = R_EB.col(0);
-      const double err = std::acos(clamp(x_B.dot(d_E), -1.0, 1.0));
+      // The pointing error ends the flip (only the flip: it was an acos per lane and step of the coast).
+      const double err = ph == MissionPhase::flip ? std::acos(clamp(x_B.dot(d_E), -1.0, 1.0)) : 0.0;
       if (ph == MissionPhase::flip && err < m.coast.flip_done_error_rad && w_B.norm() < m.coast.flip_done_rate_radps) {
         std::ostringstream s;
         s << "pointing error " << err * kRadToDeg << " deg";
@@ -2286,10 +2289,12 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
     cone_prev_deg[ui] = lo;
     const double allowed = lo * std::numbers::pi / 180.0;
     cone_rad[ui] = allowed;
-    const double angle = std::acos(clamp(d_E.normalized().dot(retro), -1.0, 1.0));
-    if (angle > allowed) {
+    // Outside the cone: the angle to the retrograde direction exceeds `allowed`, compared as its
+    // cosine (the cosines of the whole degrees are a table; an acos per lane and step before).
+    const double cos_allowed = cone_cos[static_cast<std::size_t>(lo)];
+    if (clamp(d_E.normalized().dot(retro), -1.0, 1.0) < cos_allowed) {
       const Vec3 side = unit_or(d_E - d_E.dot(retro) * retro, Vec3::Zero());
-      d_E = retro * std::cos(allowed) + side * std::sin(allowed);
+      d_E = retro * cos_allowed + side * std::sin(allowed);
     }
   }
   const Vec3 d_B = R_BE * d_E;
