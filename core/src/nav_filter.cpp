@@ -275,6 +275,10 @@ void NavFilterBatch::propagate(const ImuSample* samples, const std::uint8_t* act
   // is its mirror, so P stays exactly symmetric). Block by block of 8 lanes. ---
   const double dt = dt_s;
   for (int b = 0; b < w_; b += kB) {
+    // A block of finished (or padding) lanes keeps its P: nothing to do (A is scratch).
+    bool block_active = false;
+    for (int l = b; l < b + kB; ++l) block_active = block_active || active_[static_cast<std::size_t>(l)] != 0.0;
+    if (!block_active) continue;
     // Pass 1: A = P Phi^T.
     for (int c = 0; c < kN; ++c) {
       if (c < kNavVel) {  // position row: {c, c + 3}
