@@ -17,8 +17,10 @@
 //   5. peak resident memory of a campaign process for two run counts (summary output only) on the
 //      short test mission, to show that it does not grow with the run count;
 //   6. the cost of one sensor-noise normal (RunNormalSource: Philox4x64-10 block + inverse CDF),
-//      which the IMU and GNSS models draw 12 times per lane per mission step and 9 per GNSS epoch,
-//      one at a time and in the IMU's four-triad batches (the same values).
+//      which the IMU draws 6 times per lane per mission step and 6 per GM update (every second),
+//      and the GNSS 9 per epoch,
+//      one at a time, in four-triad batches and in the two-triad batches the IMU draws per step
+//      since its GM biases are held (the same values).
 // Options: --runs N (default 512: two chunks per thread; with fewer, the two threads' last chunks
 // end unequally and item 4 measures that: 1.76x at 256 runs where 512 gave 1.84-1.91x), --alone K
 // (runs for item 3, default the runner's chunk size; flown alone they take about 55 ms each),
@@ -225,6 +227,21 @@ int main(int argc, char** argv) {
     for (double z : n12) sink_triads += z;
   }
   const double ns_normal_triads = 1e9 * (thread_cpu_s() - cpu0) / static_cast<double>(kNormals);
+  // Two triads per call: the IMU's white noise per step since its GM biases are held
+  // (imu.bias_gm_update_s), the same normals again.
+  double sink_pairs = 0;
+  cpu0 = thread_cpu_s();
+  for (std::uint64_t k = 0; k < kNormals / 12; ++k) {
+    for (std::uint64_t pair = 0; pair < 2; ++pair) {
+      const std::uint64_t streams[2] = {100 + 2 * pair, 101 + 2 * pair};
+      const std::uint64_t counters[2] = {3 * k, 3 * k};
+      double n6[6];
+      noise.standard_normal_triads(3, 2, streams, counters, n6);
+      for (int a = 0; a < 3; ++a) sink_pairs += n6[a];
+      for (int a = 0; a < 3; ++a) sink_pairs += n6[3 + a];
+    }
+  }
+  const double ns_normal_pairs = 1e9 * (thread_cpu_s() - cpu0) / static_cast<double>(kNormals);
 
   rusage self{};
   getrusage(RUSAGE_SELF, &self);
@@ -267,10 +284,11 @@ int main(int argc, char** argv) {
   }
   const double gm_update_s = c.mission.navigation.imu.bias_gm_update_s;
   const double draws = 6.0 * steps + 6.0 * (gm_update_s > 0.0 ? 540.0 / gm_update_s : steps) + 9.0 * 10.0 * 540.0;
-  std::printf("6. sensor noise: %.1f ns per standard normal one at a time (Philox4x64-10 + AS 241), %.1f ns in the "
-              "IMU's four-triad batches: %.2fx (same values: %s); a 540 s flight of this schedule (%.0f steps) "
-              "draws %.0f: %.1f ms per run (checksum %.3f)\n",
-              ns_normal, ns_normal_triads, ns_normal / ns_normal_triads, sink == sink_triads ? "yes" : "NO", steps,
-              draws, draws * ns_normal_triads * 1e-6, sink);
+  std::printf("6. sensor noise: %.1f ns per standard normal one at a time (Philox4x64-10 + AS 241), %.1f ns in "
+              "four-triad batches (%.2fx) and %.1f ns in the IMU's two-triad batches (%.2fx; same values: %s); a 540 s "
+              "flight of this schedule (%.0f steps) draws %.0f: %.1f ms per run (checksum %.3f)\n",
+              ns_normal, ns_normal_triads, ns_normal / ns_normal_triads, ns_normal_pairs, ns_normal / ns_normal_pairs,
+              sink == sink_triads && sink == sink_pairs ? "yes" : "NO", steps, draws, draws * ns_normal_pairs * 1e-6,
+              sink);
   return 0;
 }
