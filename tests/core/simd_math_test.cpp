@@ -265,7 +265,13 @@ TEST(SimdMath, ExpOverflowUnderflowInfinitiesAndNaNAsLibm) {
 
 TEST(SimdMath, VectorisedLaneLoopMatchesScalarCallsBitForBit) {
   // Lane loops call these functions under `omp simd`: every lane must get the scalar result, so a
-  // flight does not depend on its batch or its position in it.
+  // flight does not depend on its batch or its position in it. One loop per function: in one loop
+  // of all four g++ 12 vectorised none ("control flow in loop"), and this compared two scalar
+  // paths (until session 19). The sincos, log and exp loops vectorise (-fopt-info-vec); split out,
+  // log differed from the scalar call by 1 ulp in 3 arguments, through contraction of its sums of
+  // two products into FMAs, now explicit. The atan2 loop does not vectorise with g++ 12 (std::signbit
+  // of a computed value: docs/campaign_runner.md, session 18), so for atan2 this still compares
+  // scalar paths.
   constexpr int kN = 1003;  // not a multiple of the vector width: exercises the remainder too
   std::vector<double> x(kN), y(kN), s(kN), c(kN), a(kN), l(kN), e(kN);
   std::mt19937_64 gen(3);
@@ -282,20 +288,21 @@ TEST(SimdMath, VectorisedLaneLoopMatchesScalarCallsBitForBit) {
   double* __restrict pl = l.data();
   double* __restrict pe = e.data();
 #pragma omp simd
-  for (int i = 0; i < kN; ++i) {
-    sm::sincos(px[i], ps[i], pc[i]);
-    pa[i] = sm::atan2(py[i], px[i]);
-    pl[i] = sm::log(std::fabs(px[i]) * 1e-3);
-    pe[i] = sm::exp(px[i] * py[i]);
-  }
+  for (int i = 0; i < kN; ++i) sm::sincos(px[i], ps[i], pc[i]);
+#pragma omp simd
+  for (int i = 0; i < kN; ++i) pa[i] = sm::atan2(py[i], px[i]);
+#pragma omp simd
+  for (int i = 0; i < kN; ++i) pl[i] = sm::log(std::fabs(px[i]) * 1e-3);
+#pragma omp simd
+  for (int i = 0; i < kN; ++i) pe[i] = sm::exp(px[i] * py[i]);
   for (int i = 0; i < kN; ++i) {
     double s1, c1;
     scalar_sincos(x[i], s1, c1);
-    ASSERT_EQ(std::bit_cast<std::uint64_t>(s[i]), std::bit_cast<std::uint64_t>(s1)) << i;
-    ASSERT_EQ(std::bit_cast<std::uint64_t>(c[i]), std::bit_cast<std::uint64_t>(c1)) << i;
-    ASSERT_EQ(std::bit_cast<std::uint64_t>(a[i]), std::bit_cast<std::uint64_t>(scalar_atan2(y[i], x[i]))) << i;
-    ASSERT_EQ(std::bit_cast<std::uint64_t>(l[i]), std::bit_cast<std::uint64_t>(scalar_log(std::fabs(x[i]) * 1e-3))) << i;
-    ASSERT_EQ(std::bit_cast<std::uint64_t>(e[i]), std::bit_cast<std::uint64_t>(scalar_exp(x[i] * y[i]))) << i;
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(s[i]), std::bit_cast<std::uint64_t>(s1)) << "sin " << i;
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(c[i]), std::bit_cast<std::uint64_t>(c1)) << "cos " << i;
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(a[i]), std::bit_cast<std::uint64_t>(scalar_atan2(y[i], x[i]))) << "atan2 " << i;
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(l[i]), std::bit_cast<std::uint64_t>(scalar_log(std::fabs(x[i]) * 1e-3))) << "log " << i;
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(e[i]), std::bit_cast<std::uint64_t>(scalar_exp(x[i] * y[i]))) << "exp " << i;
   }
 }
 

@@ -238,15 +238,18 @@ inline double log(double x) {
   const double s = f / (2.0 + f);
   const double z = s * s;
   const double w = z * z;
+  // The sums of two products are explicit FMAs: left to contraction, a * b + c * d fuses either
+  // product, and g++ 12 chose differently in a vector loop and in a scalar call (1 ulp in 3 of
+  // 1003 arguments, session 19). Every other product has one sum to fuse with, or is exact.
   const double t1 = w * (kLg2 + w * (kLg4 + w * kLg6));
-  const double t2 = z * (kLg1 + w * (kLg3 + w * (kLg5 + w * kLg7)));
-  const double r = t2 + t1;
+  const double r = std::fma(z, kLg1 + w * (kLg3 + w * (kLg5 + w * kLg7)), t1);
   const double hfsq = 0.5 * f * f;
   // fdlibm takes the hfsq form for mantissa bits in [0x6147a, 0x6b851] (1 + f near sqrt(2) or
   // sqrt(2)/2, |f| > 0.29), the other form elsewhere; with k = 0 both reduce to its k == 0 forms.
   const bool near_sqrt2 = mantissa_high >= 0x6147au && mantissa_high <= 0x6b851u;
-  const double with_hfsq = dk * kLn2Hi - ((hfsq - (s * (hfsq + r) + dk * kLn2Lo)) - f);
-  const double without = dk * kLn2Hi - ((s * (f - r) - dk * kLn2Lo) - f);
+  const double k_lo = dk * kLn2Lo;
+  const double with_hfsq = dk * kLn2Hi - ((hfsq - std::fma(s, hfsq + r, k_lo)) - f);
+  const double without = dk * kLn2Hi - (std::fma(s, f - r, -k_lo) - f);
   const double finite = near_sqrt2 ? with_hfsq : without;
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const double positive = x < kInf ? finite : x;                                  // +inf -> +inf
