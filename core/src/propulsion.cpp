@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "common/error.h"
 #include "core/simd_math.h"
@@ -288,7 +289,8 @@ void EngineCluster::lag_prepare_lanes(const double* y, const double* command, co
   double* __restrict ramp_e = scratch_.col(kLagError);
   double* __restrict decay = scratch_.col(kLagDecay);
   double* __restrict t_lin_s = scratch_.col(kLagTLin);
-#pragma omp simd
+  int ramps = 0;
+#pragma omp simd reduction(| : ramps)
   for (int i = 0; i < n; ++i) {
     const double tau = tau_s * scale[i];
     u[i] = std::min(std::max(cmd[i] + b[i], lo), hi);
@@ -298,8 +300,30 @@ void EngineCluster::lag_prepare_lanes(const double* y, const double* command, co
     t_lin_s[i] = t_lin;
     ramp_e[i] = e - std::copysign(rate_max * t_lin, e);
     decay[i] = -(dt_s - t_lin) / tau;
+    ramps |= t_lin > 0.0 ? 1 : 0;
   }
+  if (ramps) {
+    Eigen::Map<Eigen::ArrayXd>(decay, n) = Eigen::Map<const Eigen::ArrayXd>(decay, n).exp();
+  } else {  // no lane on its rate limit: the decays of this lag and step, computed once
+    settled_decay(tau_s, scale, dt_s, n, decay);
+  }
+}
+
+void EngineCluster::settled_decay(double tau_s, const double* tau_scale, double dt_s, int n, double* decay) {
+  // Keyed on the scales' values (the mission sets them through a pointer after construction).
+  for (const DecayCache& c : decay_cache_) {
+    if (c.tau_s != tau_s || c.dt_s != dt_s || c.n != n) continue;
+    if (std::memcmp(c.tau_scale.data(), tau_scale, sizeof(double) * static_cast<std::size_t>(n)) == 0) {
+      std::copy(c.decay.begin(), c.decay.end(), decay);
+      return;
+    }
+  }
+  // lag_prepare_lanes's argument with t_lin = 0 and its exp, in the same column (Eigen peels an
+  // unaligned head off with scalar code: the same address takes the same path), kept.
+  for (int i = 0; i < n; ++i) decay[i] = -(dt_s - 0.0) / (tau_s * tau_scale[i]);
   Eigen::Map<Eigen::ArrayXd>(decay, n) = Eigen::Map<const Eigen::ArrayXd>(decay, n).exp();
+  if (decay_cache_.size() >= 16) decay_cache_.erase(decay_cache_.begin());  // bounded: lags x step sizes
+  decay_cache_.push_back({tau_s, dt_s, n, std::vector<double>(tau_scale, tau_scale + n), std::vector<double>(decay, decay + n)});
 }
 
 void EngineCluster::lag_step_lanes(double* y, const double* command, const double* bias, double lo, double hi,

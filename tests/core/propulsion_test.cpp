@@ -878,6 +878,50 @@ TEST(EngineCluster, DefaultActuatorDispersionsChangeNoBitAndDispersedLanesStayIn
   EXPECT_GT(differing_in_lane_5, 0);
 }
 
+TEST(EngineCluster, SettledLagsTakeTheirDecayFromTheCacheOnlyForTheSameStepAndScales) {
+  // A lag call where no lane is on its rate limit takes exp(-dt / tau) from a cache (session 19).
+  // Cluster `alone` has only such lanes; cluster `with_ramp` has the same lanes and one more (lane 2)
+  // kept on its rate limits, so that every call computes its exp afresh. Lanes 0 and 1 must agree
+  // bit for bit in both, also after a time-constant scale changes through its pointer and the step
+  // changes (a stale cache entry would differ).
+  auto run = [](bool ramp) {
+    EngineCluster engines(nine_engines(), ramp ? 3 : 2);
+    const EngineConfig& c = engines.config().engine;
+    for (int lane = 0; lane < 2; ++lane)
+      for (int e = 0; e < 9; ++e)
+        engines.set_command(lane, e, true, c.throttle_min + 0.03 * (lane + 1), 0.2 * kDeg * (e - 4), -0.3 * kDeg * lane);
+    std::vector<double> out;
+    for (int k = 0; k < 40; ++k) {
+      if (ramp && k % 4 == 0) {  // full slews back and forth: on the rate limits throughout
+        const bool up = (k / 4) % 2 == 0;
+        for (int e = 0; e < 9; ++e)
+          engines.set_command(2, e, true, up ? c.throttle_max : c.throttle_min, up ? c.gimbal_max_rad : -c.gimbal_max_rad,
+                              up ? -c.gimbal_max_rad : c.gimbal_max_rad);
+      }
+      if (k == 10) {
+        engines.throttle_time_constant_scale()[1] = 1.5;
+        engines.gimbal_time_constant_scale()[0] = 0.8;
+      }
+      if (k == 20) {  // new commands, within the linear range
+        for (int lane = 0; lane < 2; ++lane)
+          for (int e = 0; e < 9; ++e) engines.set_command(lane, e, true, c.throttle_min + 0.05, 0.1 * kDeg, 0.1 * kDeg * e);
+      }
+      engines.advance(k < 30 ? 0.02 : 0.04);
+      for (int e = 0; e < 9; ++e)
+        for (int lane = 0; lane < 2; ++lane) {
+          out.push_back(engines.throttle(e)[lane]);
+          out.push_back(engines.gimbal_pitch_rad(e)[lane]);
+          out.push_back(engines.gimbal_yaw_rad(e)[lane]);
+        }
+    }
+    return out;
+  };
+  const std::vector<double> alone = run(false), with_ramp = run(true);
+  ASSERT_EQ(alone.size(), with_ramp.size());
+  for (std::size_t j = 0; j < alone.size(); ++j)
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(alone[j]), std::bit_cast<std::uint64_t>(with_ramp[j])) << "entry " << j;
+}
+
 TEST(EngineCluster, FillPaddingCopiesTheActuatorDispersions) {
   EngineCluster engines(nine_engines(), 3);
   ASSERT_GT(engines.n_padded(), 3);

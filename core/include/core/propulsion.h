@@ -265,6 +265,19 @@ class EngineCluster {
   BatchState state_;
   BatchState lane_;  ///< per-lane dispersions (LaneCol)
   BatchState scratch_;
+  /// The decay exp(-dt / tau) of the lanes of a lag off its rate limit (t_lin = 0), by time
+  /// constant, per-lane scale column and step: lag_prepare_lanes takes it from here when no lane of
+  /// the call ramps. The same Eigen exp over the same lanes, so the same bits (session 19: the exp
+  /// of 27 lags per step was most of that function's 3 % of a campaign's CPU).
+  struct DecayCache {
+    double tau_s = 0, dt_s = 0;
+    int n = 0;
+    std::vector<double> tau_scale, decay;
+  };
+  std::vector<DecayCache> decay_cache_;
+  /// decay[i] <- exp(-dt_s / (tau_s tau_scale[i])) for lanes 0..n-1, from decay_cache_ (decay is
+  /// the scratch column lag_prepare_lanes computes its exp in).
+  void settled_decay(double tau_s, const double* tau_scale, double dt_s, int n, double* decay);
   // Per-lane work columns of allocate_gimbals() (sized once), then one thrust column per engine.
   enum Alloc : int {
     kAllocA, kAllocB, kAllocC, kAllocD, kAllocM0y, kAllocM0z, kAllocThrustSum, kAllocYp0, kAllocYr0, kAllocBeta,
