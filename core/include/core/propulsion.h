@@ -266,9 +266,9 @@ class EngineCluster {
   BatchState lane_;  ///< per-lane dispersions (LaneCol)
   BatchState scratch_;
   /// The decay exp(-dt / tau) of the lanes of a lag off its rate limit (t_lin = 0), by time
-  /// constant, per-lane scale column and step: lag_prepare_lanes takes it from here when no lane of
-  /// the call ramps. The same Eigen exp over the same lanes, so the same bits (session 19: the exp
-  /// of 27 lags per step was most of that function's 3 % of a campaign's CPU).
+  /// constant, the lanes' scale values and step: lag_prepare_lanes takes it from here when no lane
+  /// of the call ramps. The same Eigen exp over the same lanes, so the same bits (session 19: the
+  /// exp of 27 lags per step was most of that function's 3 % of a campaign's CPU).
   struct DecayCache {
     double tau_s = 0, dt_s = 0;
     int n = 0;
