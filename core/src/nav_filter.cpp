@@ -97,7 +97,23 @@ inline void transition_row(const std::array<int, T>& cols, const double* phi_row
     cf[t] = load8(phi_row + static_cast<std::size_t>(cols[t]) * kB);
     xb[t] = x + static_cast<std::size_t>(cols[t]) * stride_k;
   }
-  for (int r = r0; r < kN; ++r) dot8<static_cast<int>(T)>(out(r), cf, xb, static_cast<std::size_t>(r) * stride_r);
+  // Three rows at a time, their sums interleaved: each is a chain of dependent FMAs, and one chain
+  // at a time waited on the FMA latency. Every sum keeps its order (t ascending): the same bits.
+  const int groups = (kN - r0) / 3;
+  for (int g = 0; g < groups; ++g) {
+    const int r = r0 + 3 * g;
+    const std::size_t o0 = static_cast<std::size_t>(r) * stride_r, o1 = o0 + stride_r, o2 = o1 + stride_r;
+    V8 a0 = cf[0] * load8(xb[0] + o0), a1 = cf[0] * load8(xb[0] + o1), a2 = cf[0] * load8(xb[0] + o2);
+    for (std::size_t t = 1; t < T; ++t) {
+      a0 += cf[t] * load8(xb[t] + o0);
+      a1 += cf[t] * load8(xb[t] + o1);
+      a2 += cf[t] * load8(xb[t] + o2);
+    }
+    store8(out(r), a0);
+    store8(out(r + 1), a1);
+    store8(out(r + 2), a2);
+  }
+  for (int r = r0 + 3 * groups; r < kN; ++r) dot8<static_cast<int>(T)>(out(r), cf, xb, static_cast<std::size_t>(r) * stride_r);
 }
 
 }  // namespace
