@@ -99,6 +99,17 @@ double child_peak_rss_mib(const std::string& campaign_file, std::uint64_t n_runs
   return static_cast<double>(usage.ru_maxrss) / 1024.0;
 }
 
+/// The measurement with the median `ratio` of `ms` (repeated measurements of one item), and the
+/// ratios of all of them in measurement order, comma-separated, in `listed`.
+template <class M, class Ratio>
+M median_by(const std::vector<M>& ms, Ratio ratio, std::string& listed) {
+  listed.clear();
+  for (const M& m : ms) listed += (listed.empty() ? "" : ", ") + std::to_string(ratio(m)).substr(0, 4);
+  std::vector<M> sorted = ms;
+  std::sort(sorted.begin(), sorted.end(), [&](const M& a, const M& b) { return ratio(a) < ratio(b); });
+  return sorted[sorted.size() / 2];
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -155,15 +166,10 @@ int main(int argc, char** argv) {
     m.cpu_one = process_cpu_s() - c0;
     item4.push_back(m);
   }
-  std::vector<Item4> by_speedup = item4;
-  std::sort(by_speedup.begin(), by_speedup.end(),
-            [](const Item4& a, const Item4& b) { return a.wall_one / a.wall_two < b.wall_one / b.wall_two; });
-  const Item4& median4 = by_speedup[by_speedup.size() / 2];
+  std::string speedups;
+  const Item4 median4 = median_by(item4, [](const Item4& m) { return m.wall_one / m.wall_two; }, speedups);
   const double wall_two = median4.wall_two, cpu_two = median4.cpu_two;
   const double wall_one = median4.wall_one, cpu_one = median4.cpu_one;
-  std::string speedups;
-  for (const Item4& m : item4)
-    speedups += (speedups.empty() ? "" : ", ") + std::to_string(m.wall_one / m.wall_two).substr(0, 4);
 
   // 2 and 3: one chunk of n_alone lanes vs n_alone batches of one lane, this thread only, measured
   // `repeat` times back to back (batch, then the flights alone): the median ratio is printed with
@@ -197,14 +203,10 @@ int main(int argc, char** argv) {
     m.cpu_alone = thread_cpu_s() - cpu0;
     item3.push_back(m);
   }
-  std::vector<Item3> by_ratio = item3;
-  std::sort(by_ratio.begin(), by_ratio.end(),
-            [](const Item3& a, const Item3& b) { return a.cpu_alone / a.cpu_batch < b.cpu_alone / b.cpu_batch; });
-  const Item3& median = by_ratio[by_ratio.size() / 2];
+  std::string ratios;
+  const Item3 median = median_by(item3, [](const Item3& m) { return m.cpu_alone / m.cpu_batch; }, ratios);
   const double cpu_batch = median.cpu_batch, cpu_alone = median.cpu_alone;
   const double evals_batch = median.evals_batch, evals_alone = median.evals_alone;
-  std::string ratios;
-  for (const Item3& m : item3) ratios += (ratios.empty() ? "" : ", ") + std::to_string(m.cpu_alone / m.cpu_batch).substr(0, 4);
 
   // 6: the IMU's access pattern: per step, triads (counter 3 k + axis) of streams 100..103.
   const tc::RunNormalSource noise(c.seed, 3);
