@@ -80,6 +80,21 @@ namespace {
 /// angular acceleration fired it back and forth (one run of 2000 with the flip at 0.1 s steps
 /// emptied its tank in the coast that way, roll rate +-0.33 deg/s). 0.6 leaves 0.2 of a pulse.
 constexpr double kRcsPulseThresholdFraction = 0.6;
+/// Fraction of the rate deadband a pulse-width-modulated pulse leaves of the rate error it fires on
+/// (rcs_phase_plane_pulse).
+constexpr double kRcsPulseResidualFraction = 0.75;
+
+// The phase plane's commanded rate (rcs_phase_plane_sign): zero inside the deadband, outside it
+// the switching line, the slew limit and the braking curve, toward the target.
+double commanded_rate(const RcsPhasePlane& p, double theta_rad, double alpha_radps2) {
+  const double excess = std::fabs(theta_rad) - p.deadband_rad;
+  if (!(excess > 0.0)) return 0.0;
+  double w_max = std::min(excess / p.gain_s, p.slew_rate_max_radps);
+  if (p.braking_fraction > 0.0 && alpha_radps2 > 0.0) {
+    w_max = std::min(w_max, std::sqrt(2.0 * p.braking_fraction * alpha_radps2 * excess));
+  }
+  return std::copysign(w_max, theta_rad);
+}
 }  // namespace
 
 RcsPhasePlane rcs_phase_plane_for_axis(const RcsPhasePlane& p, double theta_axis_rad, double theta_y_rad,
@@ -91,20 +106,24 @@ RcsPhasePlane rcs_phase_plane_for_axis(const RcsPhasePlane& p, double theta_axis
 }
 
 int rcs_phase_plane_sign(const RcsPhasePlane& p, double theta_rad, double w_radps, double alpha_radps2, double pulse_s) {
-  const double excess = std::fabs(theta_rad) - p.deadband_rad;
-  double w_cmd = 0.0;
-  if (excess > 0.0) {
-    double w_max = std::min(excess / p.gain_s, p.slew_rate_max_radps);
-    if (p.braking_fraction > 0.0 && alpha_radps2 > 0.0) {
-      w_max = std::min(w_max, std::sqrt(2.0 * p.braking_fraction * alpha_radps2 * excess));
-    }
-    w_cmd = std::copysign(w_max, theta_rad);
-  }
+  const double w_cmd = commanded_rate(p, theta_rad, alpha_radps2);
   const double threshold = std::max(p.rate_deadband_radps, kRcsPulseThresholdFraction * std::max(alpha_radps2, 0.0) * pulse_s);
   const double err = w_cmd - w_radps;
   if (err > threshold) return 1;
   if (err < -threshold) return -1;
   return 0;
+}
+
+RcsPulse rcs_phase_plane_pulse(const RcsPhasePlane& p, double theta_rad, double w_radps, double alpha_radps2,
+                               double min_on_s, double period_s) {
+  RcsPulse out;
+  out.sign = rcs_phase_plane_sign(p, theta_rad, w_radps, alpha_radps2, min_on_s);
+  if (out.sign == 0) return out;
+  const double longest = std::max(period_s, min_on_s);
+  const double err = std::fabs(commanded_rate(p, theta_rad, alpha_radps2) - w_radps);
+  const double change = err - kRcsPulseResidualFraction * p.rate_deadband_radps;
+  out.on_time_s = alpha_radps2 > 0.0 ? std::clamp(change / alpha_radps2, min_on_s, longest) : longest;
+  return out;
 }
 
 }  // namespace touchdown::core

@@ -1267,13 +1267,15 @@ void MissionBatch::Impl::rcs_phase_plane(int i, const Vec3& d_B, bool roll_only,
   const double inertia[3] = {i_xx[ui], i_yy[ui], i_zz[ui]};
   const RcsPhasePlane pp{cc.deadband_rad, cc.rate_deadband_radps, cc.phase_plane_gain_s, cc.slew_rate_max_radps,
                          cc.braking_fraction};
-  // The shortest pulse: a step, at least the minimum on-time (the RCS fires whole steps).
-  const double pulse_s = std::max(h_gnc, rc.min_on_time_s);
+  // Pulse-width modulated (rcs_phase_plane_pulse): the shortest pulse is the minimum on-time, and a
+  // pulse removes the rate error it fires on, ending inside the GNC period (Rcs: a command is the
+  // fraction of the step a thruster fires).
   // The slew-rate limit applies to the pitch/yaw rate vector, not to each axis
   // (rcs_phase_plane_for_axis): a flip of a booster the ascent left rolled is a turn about a
   // diagonal body axis, which per-axis limits made at sqrt(2) times the slew rate with twice the
   // nitrogen (session 17: dispersed RTLS runs ran out of it).
   Vec3 torque_sign = Vec3::Zero();
+  Vec3 on_time_s = Vec3::Zero();
   for (int a = 0; a < n_axes; ++a) {
     // Angular acceleration of a firing on this axis alone (the thrusters selected below).
     double torque = 0.0;
@@ -1282,14 +1284,21 @@ void MissionBatch::Impl::rcs_phase_plane(int i, const Vec3& d_B, bool roll_only,
     }
     const double alpha = inertia[a] > 0.0 ? torque / inertia[a] : 0.0;
     const RcsPhasePlane pa = a == 0 ? pp : rcs_phase_plane_for_axis(pp, theta[a], theta.y(), theta.z());
-    torque_sign[a] = rcs_phase_plane_sign(pa, theta[a], w_B[a], alpha, pulse_s);
+    const RcsPulse pulse = rcs_phase_plane_pulse(pa, theta[a], w_B[a], alpha, rc.min_on_time_s, h_gnc);
+    torque_sign[a] = pulse.sign;
+    on_time_s[a] = pulse.on_time_s;
   }
   // Thruster selection: fire j when its moment, normalised per axis by the largest available,
-  // points along the wanted torque signs (each fired thruster helps; cross terms cancel in pairs).
+  // points along the wanted torque signs (each fired thruster helps; cross terms cancel in pairs),
+  // for the longest on-time of the axes it serves.
   for (std::size_t j = 0; j < rc.thrusters.size(); ++j) {
-    double score = 0;
-    for (int a = 0; a < n_axes; ++a) score += torque_sign[a] * moments[j][a] / max_axis[a];
-    rcs->command(static_cast<int>(j))[i] = score > 0.5 ? 1.0 : 0.0;
+    double score = 0, on_s = 0;
+    for (int a = 0; a < n_axes; ++a) {
+      const double share = torque_sign[a] * moments[j][a] / max_axis[a];
+      score += share;
+      if (share > 0.5) on_s = std::max(on_s, on_time_s[a]);
+    }
+    rcs->command(static_cast<int>(j))[i] = score > 0.5 ? std::min(1.0, on_s / h_gnc) : 0.0;
   }
 }
 

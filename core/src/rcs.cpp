@@ -47,12 +47,15 @@ void Rcs::set_command(int lane, int j, bool on) {
 void Rcs::step(double dt_s, const CgArrays& cg, const BodyLoadsView& out) {
   TOUCHDOWN_CHECK(dt_s > 0 && out.n <= n_padded(), dt_s, out.n, n_padded());
   const int n = n_padded();
-  const double t_min = config_.min_on_time_s - kOnTimeSlack_s;
   const double flow_one = thruster_mass_flow_kgps();
   double* __restrict gas = lane_.col(kPropellant);
   double* __restrict flow = lane_.col(kFlow);
 
-  // Pass 1: which thrusters want to fire (command or minimum on-time) and the gas demand.
+  // Pass 1: each thruster's on-time over the step as a fraction of it (`fire`), and the gas demand.
+  // The command is the fraction of the step it asks for (1: the whole step). A pulse lasts at
+  // least the minimum on-time: a new one is lengthened to it, and one that ran through the end of
+  // the last step (on_time > 0) keeps firing for the rest of it. A pulse that ends inside the step
+  // leaves on_time at 0; one that runs to the step's end adds the step to it.
   std::fill(flow, flow + n, 0.0);
   for (int j = 0; j < n_thrusters_; ++j) {
     const double* __restrict cmd = col(kCommand, j);
@@ -60,12 +63,17 @@ void Rcs::step(double dt_s, const CgArrays& cg, const BodyLoadsView& out) {
     double* __restrict on_time = col(kOnTime, j);
 #pragma omp simd
     for (int i = 0; i < n; ++i) {
-      const double was = fire[i] > 0.0 ? 1.0 : 0.0;
-      const double hold = (was > 0.0 && on_time[i] < t_min) ? 1.0 : 0.0;
-      const double wants = std::max(cmd[i] > 0.5 ? 1.0 : 0.0, hold);
-      on_time[i] = wants * was * on_time[i];  // continues a pulse, or restarts at ignition
-      fire[i] = wants;
-      flow[i] += wants * flow_one;
+      const double c = std::clamp(cmd[i], 0.0, 1.0);
+      const double running = on_time[i] > 0.0 ? 1.0 : 0.0;
+      // Time the minimum on-time still asks for: the rest of a running pulse, or all of it for a
+      // new commanded one.
+      const double need = running > 0.0 ? config_.min_on_time_s - on_time[i] : (c > 0.0 ? config_.min_on_time_s : 0.0);
+      const double need_frac = need > dt_s - kOnTimeSlack_s ? 1.0 : (need > kOnTimeSlack_s ? need / dt_s : 0.0);
+      const double d = std::max(c, need_frac);
+      const double through = d >= 1.0 ? 1.0 : 0.0;  // fires to the step's end
+      on_time[i] = through * (running * on_time[i] + dt_s);
+      fire[i] = d;
+      flow[i] += d * flow_one;
     }
   }
   // Pass 2: the fraction of the demand the tank can supply this step (1 unless nearly empty).
@@ -100,7 +108,7 @@ void Rcs::step(double dt_s, const CgArrays& cg, const BodyLoadsView& out) {
 #pragma omp simd
     for (int i = 0; i < n; ++i) {
       fire[i] *= f[i];
-      on_time[i] += (fire[i] > 0.0 ? 1.0 : 0.0) * dt_s;
+      on_time[i] *= f[i] > 0.0 ? 1.0 : 0.0;  // an empty tank ends the pulse
     }
 #pragma omp simd
     for (int i = 0; i < n_out; ++i) {

@@ -389,5 +389,66 @@ TEST(RcsPhasePlane, HoldingAMovingTargetFiresRarely) {
   EXPECT_GT(pulses, 3 * hold.pulses);
 }
 
+/// The same axis under rcs_phase_plane_pulse, decided every h_s: each decision fires from the
+/// step's start for its on-time (at most the step here: h_s >= min_on_s), then coasts.
+AxisRun run_axis_pwm(const RcsPhasePlane& p, double theta0_rad, double w0_radps, double alpha_radps2, double h_s,
+                     double min_on_s, double duration_s, double w_target_radps = 0.0) {
+  AxisRun r{theta0_rad, w0_radps};
+  for (double t = 0; t < duration_s; t += h_s) {
+    const RcsPulse pulse = rcs_phase_plane_pulse(p, r.theta_rad, r.w_radps, alpha_radps2, min_on_s, h_s);
+    const double on = std::min(pulse.on_time_s, h_s);
+    if (pulse.sign != 0) ++r.pulses;
+    r.firing_s += on;
+    const double a = pulse.sign * alpha_radps2;
+    r.theta_rad += (w_target_radps - r.w_radps) * on - 0.5 * a * on * on;
+    r.w_radps += a * on;
+    r.theta_rad += (w_target_radps - r.w_radps) * (h_s - on);
+  }
+  return r;
+}
+
+TEST(RcsPhasePlane, APulseWidthModulatedPulseLeavesThreeQuartersOfTheRateDeadbandOfTheError) {
+  // Inside the attitude deadband the commanded rate is zero: a rate of 1 deg/s at 1 deg/s^2 gets
+  // (1 - 0.75 x 0.29) deg/s / 1 deg/s^2 = 0.79 s of firing against it, at most the period.
+  const RcsPhasePlane p;
+  const double alpha = 1.0 * kDeg, w = 1.0 * kDeg, left = 0.75 * p.rate_deadband_radps;
+  const RcsPulse one_hz = rcs_phase_plane_pulse(p, 0.0, w, alpha, 0.04, 1.0);
+  EXPECT_EQ(one_hz.sign, -1);
+  EXPECT_NEAR(one_hz.on_time_s, (w - left) / alpha, 1e-12);
+  EXPECT_DOUBLE_EQ(rcs_phase_plane_pulse(p, 0.0, w, alpha, 0.04, 0.5).on_time_s, 0.5);
+  // The roll axis (8.4 deg/s^2) just outside the rate deadband: the minimum on-time.
+  const RcsPulse roll = rcs_phase_plane_pulse(p, 0.0, -0.3 * kDeg, 8.4 * kDeg, 0.04, 1.0);
+  EXPECT_EQ(roll.sign, 1);
+  EXPECT_DOUBLE_EQ(roll.on_time_s, 0.04);
+  // A period shorter than the minimum on-time: the minimum on-time (whole steps of the RCS), and
+  // the sign of rcs_phase_plane_sign with pulse_s = the minimum on-time, as before session 20.
+  for (const double w_test : {-1.0, -0.3, -0.1, 0.0, 0.2, 0.31, 2.0}) {
+    for (const double theta : {0.0, 3.0 * kDeg, -10.0 * kDeg}) {
+      const RcsPulse fine = rcs_phase_plane_pulse(p, theta, w_test * kDeg, 8.4 * kDeg, 0.04, 0.02);
+      EXPECT_EQ(fine.sign, rcs_phase_plane_sign(p, theta, w_test * kDeg, 8.4 * kDeg, 0.04));
+      EXPECT_EQ(fine.on_time_s, fine.sign != 0 ? 0.04 : 0.0);
+    }
+  }
+  // Inside the rate deadband: no pulse.
+  EXPECT_EQ(rcs_phase_plane_pulse(p, 0.0, 0.2 * kDeg, alpha, 0.04, 1.0).sign, 0);
+}
+
+TEST(RcsPhasePlane, HoldingAMovingTargetAtOneHertzWithPulseWidthsFiresNoLongerThanAtTenHertz) {
+  // The coast of HoldingAMovingTargetFiresRarely decided at 1 Hz (the drone ship's coast steps
+  // since session 20). With each decision a whole 1 s pulse (1 deg/s, more than three times the
+  // rate deadband) the hold fires back and forth; with pulse widths it fires no longer than with
+  // whole 0.1 s pulses at 10 Hz, and holds the deadband as well. (Over 200 s: 0.9 s of firing at
+  // 10 Hz, 46 s with whole 1 s pulses, 0.28 s with pulse widths; leaving half the rate deadband
+  // instead of 3/4, 1.9 s.)
+  const RcsPhasePlane p;
+  const double alpha = 1.0 * kDeg, w_target = 0.25 * kDeg;
+  const AxisRun fine = run_axis(p, 0.0, 0.0, alpha, 0.1, 200.0, w_target);
+  const AxisRun whole = run_axis(p, 0.0, 0.0, alpha, 1.0, 200.0, w_target);
+  const AxisRun pwm = run_axis_pwm(p, 0.0, 0.0, alpha, 1.0, 0.04, 200.0, w_target);
+  EXPECT_LT(pwm.firing_s, 1.25 * fine.firing_s);
+  EXPECT_GT(whole.firing_s, 10.0 * pwm.firing_s);
+  EXPECT_LT(std::fabs(pwm.theta_rad), p.deadband_rad + 1.0 * kDeg);
+}
+
 }  // namespace
 }  // namespace touchdown::core

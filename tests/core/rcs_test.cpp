@@ -113,6 +113,47 @@ TEST(Rcs, ShortCommandStillFiresForTheMinimumOnTime) {
   EXPECT_NEAR(held_impulse, 2000.0 * 0.07, 1e-9);
 }
 
+TEST(Rcs, AFractionalCommandFiresThatFractionOfTheStepAtLeastTheMinimumOnTime) {
+  // Pulse-width modulation (session 20): a command d in [0, 1] fires the first d of the step; the
+  // loads are held over the step, so the step's force and gas are d times a whole step's.
+  RcsConfig c = thesis_rcs();
+  c.min_on_time_s = 0.04;
+  const double mdot = c.thrust_n / (c.isp_s * 9.80665);
+  const auto fire = [](Rcs& rcs, double command, double dt) {
+    rcs.command(3)[0] = command;
+    BodyLoads loads(rcs.n_lanes());
+    loads.zero();
+    rcs.step(dt, Cg(rcs.n_padded(), 20.0).arrays(), loads.view());
+    return loads;
+  };
+  Rcs rcs(c, 1);
+  const BodyLoads l = fire(rcs, 0.3, 1.0);
+  EXPECT_NEAR(force(l).norm(), 0.3 * 2000.0, 1e-9);
+  EXPECT_DOUBLE_EQ(rcs.firing(3)[0], 0.3);
+  EXPECT_NEAR(rcs.propellant_kg()[0], 400.0 - 0.3 * mdot, 1e-12);
+  EXPECT_NEAR(l.view().mass_flow_out_kgps[0], 0.3 * mdot, 1e-12);
+  // That pulse ended inside its step: with the command off, the next step does not fire.
+  EXPECT_EQ(force(fire(rcs, 0.0, 1.0)).norm(), 0.0);
+
+  // A command shorter than the minimum on-time fires for the minimum on-time.
+  Rcs brief(c, 1);
+  EXPECT_NEAR(force(fire(brief, 0.01, 1.0)).norm() * 1.0, 2000.0 * 0.04, 1e-9);
+
+  // A pulse that ran to the end of its step (0.03 s steps) goes on for the rest of the minimum
+  // on-time only: 0.01 s of the next step. (Before, it fired the whole next step.)
+  Rcs running(c, 1);
+  double impulse = force(fire(running, 1.0, 0.03)).norm() * 0.03;
+  impulse += force(fire(running, 0.0, 0.03)).norm() * 0.03;
+  impulse += force(fire(running, 0.0, 0.03)).norm() * 0.03;
+  EXPECT_NEAR(impulse, 2000.0 * 0.04, 1e-9);
+
+  // A fraction asked while a pulse is running: the longer of the two.
+  Rcs both(c, 1);
+  double both_impulse = force(fire(both, 1.0, 0.03)).norm() * 0.03;
+  both_impulse += force(fire(both, 0.5, 0.03)).norm() * 0.03;
+  EXPECT_NEAR(both_impulse, 2000.0 * 0.045, 1e-9);
+}
+
 TEST(Rcs, GasFlowMatchesIspAndIsReportedAsMassFlowOut) {
   Rcs rcs(thesis_rcs(), 1);
   const double mdot = 2000.0 / (70.0 * 9.80665);  // F / (Isp g0)

@@ -116,6 +116,26 @@ struct RcsPhasePlane {
 /// when firing and a shortest pulse of pulse_s.
 int rcs_phase_plane_sign(const RcsPhasePlane& p, double theta_rad, double w_radps, double alpha_radps2, double pulse_s);
 
+/// A firing decided by the phase plane: its torque sign and its on-time.
+struct RcsPulse {
+  int sign = 0;          ///< -1, 0 or +1 (rcs_phase_plane_sign)
+  double on_time_s = 0;  ///< [s] the pulse's length, 0 when the axis does not fire
+};
+
+/// Pulse-width-modulated phase plane: the torque sign of rcs_phase_plane_sign with the shortest
+/// pulse min_on_s, and the on-time that leaves 3/4 of the rate deadband of the rate error at
+/// alpha_radps2, (|error| - 0.75 rate_deadband) / alpha, between the shortest pulse and the control
+/// period period_s (at least min_on_s). A pulse then ends inside a control period instead of
+/// lasting a whole one, so the rate change of one decision no longer grows with the period (at
+/// 1 s and 1 deg/s^2 a whole-period pulse is 1 deg/s against a rate deadband of 0.29 deg/s).
+/// Leaving most of the deadband rather than none: a pulse then only brings the rate back inside
+/// it, which is all the phase plane asks (session 20: the drone ship with its 1 s coast left a
+/// median of 196 kg of nitrogen, 190 kg leaving half the deadband, 165 kg with pulses that null
+/// the error; 190 kg before session 20 with the coast at 0.2 s). At a period up to min_on_s the on-time is min_on_s:
+/// the whole-step pulses of rcs_phase_plane_sign with pulse_s = min_on_s.
+RcsPulse rcs_phase_plane_pulse(const RcsPhasePlane& p, double theta_rad, double w_radps, double alpha_radps2,
+                               double min_on_s, double period_s);
+
 /// The phase plane of one of the pitch and yaw axes for a turn whose pitch/yaw errors are
 /// (theta_y_rad, theta_z_rad): `p` with its slew-rate limit scaled by the axis's share of the
 /// turn, |theta_axis| / hypot(theta_y, theta_z) (at least `min_share`), so that the commanded rate

@@ -9,12 +9,14 @@
 /// constant (vacuum value, as in the thesis: the RCS fires mostly outside the atmosphere), so no
 /// pressure area is added.
 ///
-/// Firing logic per step (GNC rate, branch-free over lanes): a thruster fires during a step if
-/// it is commanded on, or if it fired in the previous step and has fired for less than
-/// `min_on_time_s` since its latest ignition. A pulse therefore lasts at least
-/// max(dt, min_on_time_s) rounded up to whole steps. When the remaining gas cannot supply the
-/// step, every firing thruster of the lane is scaled by the same fraction so the tank empties
-/// exactly; with an empty tank there is no thrust.
+/// Firing logic per step (GNC rate, branch-free over lanes), pulse-width modulated: a thruster's
+/// command is the fraction of the step it fires, from the step's start (1: all of it; the loads
+/// are held over the step, so a fraction d gives d times the force and the gas). A pulse lasts
+/// at least `min_on_time_s`: a new one is lengthened to it, and one that ran to the end of the
+/// previous step goes on for the rest of it. With commands of 0 and 1 and steps up to the minimum
+/// on-time, a pulse is the whole steps it was before pulse-width modulation (session 20). When the
+/// remaining gas cannot supply the step, every firing thruster of the lane is scaled by the same
+/// fraction so the tank empties exactly; with an empty tank there is no thrust.
 ///
 /// Validity: steady-state thrust (no valve rise/decay), blow-down pressure decay neglected
 /// (regulated supply), constant Isp.
@@ -61,10 +63,12 @@ class Rcs {
   int n_lanes() const { return state_.n_lanes(); }
   int n_padded() const { return state_.n_padded(); }
 
-  /// Command of thruster `j` per lane: 1 = fire, 0 = off (held until changed).
+  /// Command of thruster `j` per lane: the fraction of the coming step it fires, in [0, 1]
+  /// (1 = the whole step, 0 = off; held until changed).
   double* command(int j) { return col(kCommand, j); }
   void set_command(int lane, int j, bool on);
-  /// Fraction of the last step thruster `j` fired, per lane (0, 1, or the empty-tank fraction).
+  /// Fraction of the last step thruster `j` fired, per lane (its on-time over the step, times the
+  /// empty-tank fraction).
   const double* firing(int j) const { return col(kFiring, j); }
   /// [kg] gas left per lane (writable for dispersions).
   double* propellant_kg() { return lane_.col(kPropellant); }
