@@ -99,39 +99,53 @@ void GnssReceiver::observe(double t_s, const Vec3& p_EBcm_E_m, const Vec3& v_EBc
   // keeps its epoch's noise counters, so the fix of an epoch is the same at any step. With steps
   // no longer than 1 / rate_hz this is always k_ itself.
   const std::uint64_t k_latest = static_cast<std::uint64_t>(std::floor((t_s + kTimeTol_s) * config_.rate_hz));
-  const bool gm_skip = gm_drive_N_m_.x() != 0.0 || gm_drive_N_m_.y() != 0.0 || gm_drive_N_m_.z() != 0.0;
+  // With keep_every > 1 the fix is the latest output epoch (a multiple of keep_every) among the
+  // epochs this step passes, k_ .. k_latest: a step longer than the output interval's remainder
+  // (the drone ship's ascent at 0.4 s against fixes at 1 Hz) would otherwise skip it. (Until
+  // session 20 only k_latest itself could give a fix: 0.4 s steps took one fix in 2 s.)
+  const std::uint64_t k_fix = k_latest / keep_every * keep_every;
+  const bool deliver = k_fix >= k_;
+  const bool gm_on = gm_drive_N_m_.x() != 0.0 || gm_drive_N_m_.y() != 0.0 || gm_drive_N_m_.z() != 0.0;
+  Vec3 gm_N_m = gm_error_N_m_;  // the Gauss-Markov error at the fix's epoch, before its step
   for (; k_ < k_latest; ++k_) {  // the skipped epochs' Gauss-Markov steps, with their own draws
-    if (!gm_skip) continue;
+    if (!gm_on) continue;
+    if (k_ == k_fix) gm_N_m = gm_error_N_m_;
     double n_gm[3];
     noise_->standard_normals(lane_, stream_base_ + 2, 3 * (k_ + 1), 3, n_gm);
     for (int i = 0; i < 3; ++i) gm_error_N_m_(i) = gm_phi_ * gm_error_N_m_(i) + gm_drive_N_m_(i) * n_gm[i];
   }
   const std::uint64_t k = k_++;
-  // The epoch's three triads in one call (the values of standard_normals() at these counters):
-  // GM driving noise, then the white position and velocity noise (unused in a dropout). Without a
-  // GM part (sigma 0, the default) its error stays exactly 0 and its triad is not drawn (the white
-  // triads keep their streams and counters, so the values are the same either way).
-  const bool gm_on = gm_drive_N_m_.x() != 0.0 || gm_drive_N_m_.y() != 0.0 || gm_drive_N_m_.z() != 0.0;
-  if (k % keep_every != 0) {  // no fix at this epoch: its Gauss-Markov step only
+  // The latest epoch's three triads in one call (the values of standard_normals() at these
+  // counters): GM driving noise, then the white position and velocity noise (unused in a
+  // dropout). Without a GM part (sigma 0, the default) its error stays exactly 0 and its triad is
+  // not drawn (the white triads keep their streams and counters, so the values are the same either
+  // way). A fix of an earlier epoch draws that epoch's white triads.
+  if (!deliver || k_fix != k) {  // no fix at the latest epoch: its Gauss-Markov step only
     if (gm_on) {
       double n_gm[3];
       noise_->standard_normals(lane_, stream_base_ + 2, 3 * (k + 1), 3, n_gm);
       for (int i = 0; i < 3; ++i) gm_error_N_m_(i) = gm_phi_ * gm_error_N_m_(i) + gm_drive_N_m_(i) * n_gm[i];
     }
-    if (in_dropout(t_s)) ++dropped_;
-    return;
+    if (!deliver) {
+      if (in_dropout(t_s)) ++dropped_;
+      return;
+    }
   }
   const std::uint64_t streams[3] = {stream_base_ + 2, stream_base_ + 0, stream_base_ + 1};
-  const std::uint64_t counters[3] = {3 * (k + 1), 3 * k, 3 * k};
+  const std::uint64_t counters[3] = {3 * (k + 1), 3 * k_fix, 3 * k_fix};
   double n9[9] = {};
-  if (gm_on) noise_->standard_normal_triads(lane_, 3, streams, counters, n9);
-  else noise_->standard_normal_triads(lane_, 2, streams + 1, counters + 1, n9 + 3);
+  if (k_fix != k) {
+    noise_->standard_normal_triads(lane_, 2, streams + 1, counters + 1, n9 + 3);
+  } else {
+    gm_N_m = gm_error_N_m_;
+    if (gm_on) noise_->standard_normal_triads(lane_, 3, streams, counters, n9);
+    else noise_->standard_normal_triads(lane_, 2, streams + 1, counters + 1, n9 + 3);
+  }
   const double* n_gm = n9;
   const double* n_p = n9 + 3;
   const double* n_v = n9 + 6;
   // The slowly varying error evolves at every epoch, also in a dropout.
-  const Vec3 gm_N_m = gm_error_N_m_;
-  if (gm_on)
+  if (gm_on && k_fix == k)
     for (int i = 0; i < 3; ++i) gm_error_N_m_(i) = gm_phi_ * gm_error_N_m_(i) + gm_drive_N_m_(i) * n_gm[i];
   if (in_dropout(t_s)) {
     ++dropped_;
@@ -154,7 +168,7 @@ void GnssReceiver::observe(double t_s, const Vec3& p_EBcm_E_m, const Vec3& v_EBc
   }
   GnssFix& fix = queue_[static_cast<std::size_t>((head_ + size_) % kGnssMaxPendingFixes)];
   ++size_;
-  fix.epoch = k;
+  fix.epoch = k_fix;
   fix.t_valid_s = t_s;
   fix.t_delivery_s = t_s + config_.latency_s;
   fix.p_EBcm_E_m = p_EBcm_E_m + R_EN_at_fix * (e_white_N_m + gm_N_m);

@@ -118,8 +118,10 @@ TEST(GnssReceiver, AStepLongerThanTheEpochIntervalTakesTheLatestEpochWithItsOwnN
 
 TEST(GnssReceiver, KeepingOneEpochInTenGivesThoseEpochsFixesBitForBit) {
   // keep_every = 10 at 10 Hz: a fix at epochs 0, 10, 20, ... only, each the fix the receiver gives
-  // for that epoch with keep_every = 1 (the same white noise and Gauss-Markov error), on 0.1 s and
-  // on 0.2 s steps; back to 1, a fix at every epoch again.
+  // for that epoch with keep_every = 1 (the same white noise and Gauss-Markov error), on 0.1 s,
+  // 0.2 s and 0.4 s steps; back to 1, a fix at every epoch again. At 0.4 s the steps at 1.2 s and
+  // 3.2 s pass epochs 10 and 30 without landing on them and give their fixes (until session 20 the
+  // output epoch had to be the step's latest: 0.4 s steps took one fix in 2 s).
   const GnssConfig c = gauss_markov_no_latency();
   const HashNormalSource noise(43);
   const EarthModel earth;
@@ -128,7 +130,7 @@ TEST(GnssReceiver, KeepingOneEpochInTenGivesThoseEpochsFixesBitForBit) {
   const std::vector<GnssFix> by_epoch = fix_at_every_epoch(all, p_E, 40);
   ASSERT_EQ(by_epoch.size(), 41u);
   GnssFix fix;
-  for (const int steps_per_obs : {1, 2}) {
+  for (const int steps_per_obs : {1, 2, 4}) {
     GnssReceiver sparse(c, earth, noise, 5, 0);
     std::vector<std::uint64_t> epochs;
     for (int k = 0; k <= 40; k += steps_per_obs) {
@@ -138,6 +140,7 @@ TEST(GnssReceiver, KeepingOneEpochInTenGivesThoseEpochsFixesBitForBit) {
         const GnssFix& same = by_epoch[static_cast<std::size_t>(fix.epoch)];
         EXPECT_EQ(fix.p_EBcm_E_m, same.p_EBcm_E_m) << fix.epoch;
         EXPECT_EQ(fix.v_EBcm_E_mps, same.v_EBcm_E_mps) << fix.epoch;
+        EXPECT_NEAR(fix.t_valid_s, 0.1 * k, 1e-12) << "valid at the step that gives it";
       }
     }
     EXPECT_EQ(epochs, (std::vector<std::uint64_t>{0, 10, 20, 30, 40})) << steps_per_obs;

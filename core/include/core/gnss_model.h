@@ -97,8 +97,9 @@ class GnssReceiver {
   /// of the latest epoch at or before t_s, valid at t_s, is created (unless t_s is in a dropout) and
   /// queued; the Gauss-Markov error is advanced over the epochs a longer step skipped, with their
   /// own draws. With `keep_every` > 1 only epochs whose index is a multiple of it give a fix (a
-  /// receiver set to output at rate_hz / keep_every): the others only advance the Gauss-Markov error
-  /// (and count a dropout), their white noise is not drawn, and the fixes given are those of
+  /// receiver set to output at rate_hz / keep_every): a step gives the fix of the latest such epoch
+  /// it passed (since the previous call), valid at t_s; the others only advance the Gauss-Markov
+  /// error (and count a dropout), their white noise is not drawn, and the fixes given are those of
   /// keep_every = 1 bit for bit (each epoch's draws have their own counters). Preconditions
   /// (TOUCHDOWN_CHECK): queue not full, keep_every >= 1.
   void observe(double t_s, const Vec3& p_EBcm_E_m, const Vec3& v_EBcm_E_mps, std::uint64_t keep_every = 1);
