@@ -318,8 +318,8 @@ void parse_run(TomlReader& reader, const toml::table& t, MissionRunConfig& r) {
                          read_fields(reader, w, prefix,
                                      {{"from_s", &win.from_s, 1.0, non_negative, ">= 0 s", "mission time in seconds"},
                                       {"until_s", &win.until_s, 1.0, non_negative, ">= 0 s", "mission time in seconds"},
-                                      {"step_s", &win.step_s, 1.0, [](double v) { return v > 0 && v <= 0.2; },
-                                       "in (0, 0.2] s", "seconds"}});
+                                      {"step_s", &win.step_s, 1.0, [](double v) { return v > 0 && v <= 1.0; },
+                                       "in (0, 1] s", "seconds"}});
                          for (const char* key : {"from_s", "until_s", "step_s"})
                            if (!w.contains(key)) reader.add(&w, prefix + "." + key, "missing required key");
                          if (std::isfinite(win.from_s) && std::isfinite(win.until_s) && std::isfinite(win.step_s))

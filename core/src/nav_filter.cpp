@@ -265,7 +265,7 @@ void NavFilterBatch::set_step(double dt_s) {
 }
 
 void NavFilterBatch::propagate(const ImuSample* samples, const std::uint8_t* active, double dt_s) {
-  TOUCHDOWN_CHECK(std::isfinite(dt_s) && dt_s > 0.0 && dt_s <= 0.2, dt_s);
+  TOUCHDOWN_CHECK(std::isfinite(dt_s) && dt_s > 0.0 && dt_s <= 1.0, dt_s);
   if (config_.mode == NavMode::perfect) {
     for (int l = 0; l < n_; ++l)
       if (active[l]) lanes_[static_cast<std::size_t>(l)].estimate.t_s += dt_s;

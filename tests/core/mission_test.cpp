@@ -142,7 +142,7 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
                            "[navigation]\ngnss_gate_reset_fixes = 2.5\ngnss_rate_before_entry_hz = 3.0\n[control]\nbraking_fraction = 1.5\n"
                            "[run]\n[[run.step_windows]]\nfrom_s = 200.0\nuntil_s = 100.0\nstep_s = 0.03\n"
                            "[[run.step_windows]]\nfrom_s = 50.0\nuntil_s = 300.0\nstep_s = 0.04\n"
-                           "[[run.step_windows]]\nfrom_s = 400.0\n[[run.step_windows]]\nfrom_s = 500.0\nuntil_s = 600.0\nstep_s = 0.3\n"
+                           "[[run.step_windows]]\nfrom_s = 400.0\n[[run.step_windows]]\nfrom_s = 500.0\nuntil_s = 600.0\nstep_s = 1.5\n"
                            "[[failures]]\nengine = 3\n";
   try {
     (void)parse_mission(text, "bad.toml", source("data/missions"));
@@ -199,9 +199,9 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
     EXPECT_NE(what.find("run.step_windows[1].from_s"), std::string::npos) << what;
     EXPECT_NE(what.find("not overlapping"), std::string::npos) << what;
     EXPECT_NE(what.find("run.step_windows[2].until_s: missing required key"), std::string::npos) << what;
-    // Session 15: a window's step is at most 0.2 s (the navigation filter's largest step).
+    // A window's step is at most 1 s (the navigation filter's largest step; 0.2 s until session 20).
     EXPECT_NE(what.find("run.step_windows[3].step_s"), std::string::npos) << what;
-    EXPECT_NE(what.find("in (0, 0.2] s"), std::string::npos) << what;
+    EXPECT_NE(what.find("in (0, 1] s"), std::string::npos) << what;
   }
 }
 
@@ -354,13 +354,13 @@ TEST(Mission, ThePredictorStepBarelyMovesTheNominalFlight) {
 }
 
 TEST(Mission, StepWindowsStepCoarselyAndChangeTheLandingLittle) {
-  // The drone-ship mission steps at 0.2 s from 0 s to 150 s (ascent), 0.1 s from 150 s to 200 s
-  // (MECO, flip), 0.2 s from 200 s to 395 s (coast), 0.1 s from 395 s to 514 s (entry burn,
-  // aerodynamic descent, the first ignitions) and 0.04 s from 514 s to 522 s (the landing burn)
-  // (run.step_windows): 4 derivative evaluations saved per fine step skipped, and the flight lands
-  // as before.
+  // The drone-ship mission steps at 0.4 s from 0 s to 150 s (ascent), 0.1 s from 150 s to 162 s
+  // (MECO), 0.2 s from 162 s to 200 s (flip), 1 s from 200 s to 395 s (coast), 0.1 s from 395 s to
+  // 514 s (entry burn, aerodynamic descent, the first ignitions) and 0.04 s from 514 s to 522 s
+  // (the landing burn) (run.step_windows; since session 20): 4 derivative evaluations saved per
+  // fine step skipped, and the flight lands as before.
   const MissionConfig windowed = load_mission(source("data/missions/asds.toml"));
-  ASSERT_EQ(windowed.run.step_windows.size(), 5u);
+  ASSERT_EQ(windowed.run.step_windows.size(), 6u);
   MissionConfig fine = windowed;
   fine.run.step_windows.clear();
   MissionBatch a(windowed, {LaneInputs{}}), b(fine, {LaneInputs{}});
@@ -380,16 +380,16 @@ TEST(Mission, StepWindowsStepCoarselyAndChangeTheLandingLittle) {
   EXPECT_LT(std::hypot(a.record(0).touchdown_north_m - b.record(0).touchdown_north_m,
                        a.record(0).touchdown_east_m - b.record(0).touchdown_east_m),
             1.0);
-  // Event times: the GNC runs at 25, 10 and 5 Hz in the windows. MECO and the entry burn's end
+  // Event times: the GNC runs at 25, 10, 5, 2.5 and 1 Hz in the windows. MECO and the entry burn's end
   // are cut inside a step (at the planned time and the predicted end-speed crossing), so MECO
   // falls within a fine step of the fine flight's (0.003 s when written; cut on the 0.1 s grid it
   // came up to a step late); the entry burn lights on its window's 0.1 s grid, at most one step
   // from the fine flight's (0.06 s earlier when written, one step, 0.1 s, later since session 18),
-  // and the landing burn where the predictor finds its point on the slightly different descent
-  // (0.36 s later when written).
+  // its end about as much later (0.102 s since session 20), and the landing burn where the
+  // predictor finds its point on the slightly different descent (0.36 s later when written).
   const std::pair<MissionEvent, double> events[] = {{MissionEvent::meco, 0.02},
                                                     {MissionEvent::entry_burn_start, 0.1 + 1e-9},
-                                                    {MissionEvent::entry_burn_end, 0.1},
+                                                    {MissionEvent::entry_burn_end, 0.12},
                                                     {MissionEvent::landing_burn_start, 0.5}};
   for (const auto& [e, tol] : events) {
     const double t_a = a.record(0).event_t_s[static_cast<std::size_t>(e)];
@@ -406,12 +406,14 @@ TEST(Mission, GyroSamplesFollowTheRateWithinAStepSoAStepChangeDuringTheFlipLeave
   // filter then no longer accepts the GNSS fixes); interpolated over the step, nothing is left
   // but the IMU's own errors (a navigation-grade gyro: ~0.003 deg over the coast).
   MissionConfig m = load_mission(source("data/missions/asds.toml"));
-  ASSERT_EQ(m.run.step_windows.size(), 5u);
+  ASSERT_EQ(m.run.step_windows.size(), 6u);
   ASSERT_EQ(m.run.step_windows[1].step_s, 0.1);
-  ASSERT_EQ(m.run.step_windows[1].until_s, 200.0);
+  ASSERT_EQ(m.run.step_windows[1].until_s, 162.0);
+  ASSERT_EQ(m.run.step_windows[2].from_s, 162.0);
+  ASSERT_EQ(m.run.step_windows[2].until_s, 200.0);
   // MECO's window ends before the flip; the flip's opens at 176 s.
   m.run.step_windows[1].until_s = 161.0;
-  m.run.step_windows.insert(m.run.step_windows.begin() + 2, StepWindow{176.0, 200.0, 0.1});
+  m.run.step_windows[2] = StepWindow{176.0, 200.0, 0.1};
   const std::unique_ptr<MissionBatch> flown = fly_recorded(m);
   const MissionBatch& batch = *flown;
   const MissionRecord& r = batch.record(0);
@@ -436,15 +438,15 @@ TEST(Mission, GyroSamplesFollowTheRateWithinAStepSoAStepChangeDuringTheFlipLeave
 }
 
 TEST(Mission, TheFilterHoldsTheAscentVelocityOnCoarseStepsWithoutGatingAFix) {
-  // The drone-ship mission's ascent is flown at 0.2 s steps (data/missions/asds.toml; 0.1 s until
-  // session 16). The IMU is given the step's mean specific force (the RK4 stages' weights); the
-  // last stage alone leads it by h/2 df/dt (about 0.035 m/s^2 at 4 g on 0.1 s steps), which the
-  // filter took for a velocity error of 0.33 m/s by 146 s at 0.1 s, and its chi-square gate then
-  // rejected 20 GNSS fixes in a row. With the mean: 0.07 m/s at most at 0.1 s, 0.10 m/s at 0.2 s
-  // (the GNSS's own noise), no fix gated.
+  // The drone-ship mission's ascent is flown at 0.4 s steps (data/missions/asds.toml; 0.1 s until
+  // session 16, 0.2 s until session 20). The IMU is given the step's mean specific force (the RK4
+  // stages' weights); the last stage alone leads it by h/2 df/dt (about 0.035 m/s^2 at 4 g on
+  // 0.1 s steps), which the filter took for a velocity error of 0.33 m/s by 146 s at 0.1 s, and its
+  // chi-square gate then rejected 20 GNSS fixes in a row. With the mean: 0.07 m/s at most at
+  // 0.1 s, 0.10 m/s at 0.2 s and 0.4 s (the GNSS's own noise), no fix gated.
   MissionConfig m = load_mission(source("data/missions/asds.toml"));
   ASSERT_FALSE(m.run.step_windows.empty());
-  ASSERT_EQ(m.run.step_windows.front().step_s, 0.2);
+  ASSERT_EQ(m.run.step_windows.front().step_s, 0.4);
   m.limits.max_time_s = m.run.step_windows.front().until_s;
   const std::unique_ptr<MissionBatch> flown = fly_recorded(m);
   const MissionBatch& batch = *flown;
@@ -454,7 +456,7 @@ TEST(Mission, TheFilterHoldsTheAscentVelocityOnCoarseStepsWithoutGatingAFix) {
   double worst = 0.0;
   for (std::size_t k = 0; k < t.size(); ++k)
     if (t[k] >= 20.0) worst = std::max(worst, err[k]);
-  EXPECT_GE(t.back(), m.limits.max_time_s - 0.2);
+  EXPECT_GE(t.back(), m.limits.max_time_s - m.run.step_windows.front().step_s);
   EXPECT_LT(worst, 0.12);
   for (const std::string& line : batch.record(0).event_notes) EXPECT_EQ(line.find("rejected by the gate"), std::string::npos) << line;
 }
@@ -481,8 +483,8 @@ TEST(Mission, TheFilterTakesOneFixASecondBeforeTheEntryBurnAndEveryFixFromIt) {
   ASSERT_TRUE(std::isfinite(t_entry) && std::isfinite(t_end_a) && std::isfinite(t_end_b));
   const double expected_a = t_entry * 1.0 + (t_end_a - t_entry) * 10.0;
   EXPECT_NEAR(static_cast<double>(a.gnss_fixes_processed(0)), expected_a, 3.0);
-  // Every fix the flight samples: a step longer than the receiver's 0.1 s (the coast's 0.2 s)
-  // sees one epoch per step (GnssReceiver::observe).
+  // Every fix the flight samples: a step longer than the receiver's 0.1 s (the ascent's 0.4 s, the
+  // flip's 0.2 s, the coast's 1 s) sees one epoch per step (GnssReceiver::observe).
   double unsampled = 0.0;
   for (const StepWindow& w : every.run.step_windows)
     if (w.step_s > 0.1 + 1e-9) unsampled += (w.until_s - w.from_s) * (10.0 - 1.0 / w.step_s);

@@ -193,8 +193,9 @@ class NavFilterBatch {
   /// Propagates every lane with active[lane] != 0 over [t, t + dt_s) with samples[lane] (rates and
   /// specific force, body axes, held over the interval); the other lanes are left as they are.
   /// Perfect mode: only advances the active lanes' time.
-  /// Precondition (TOUCHDOWN_CHECK): 0 < dt_s <= 0.2 and finite (first-order transition matrix:
-  /// the coast between the flip and the entry burn is the only phase flown at 0.2 s).
+  /// Precondition (TOUCHDOWN_CHECK): 0 < dt_s <= 1 and finite (first-order transition matrix and
+  /// gravity over the step: the drone ship flies its coast at 1 s and its ascent at 0.4 s;
+  /// docs/gnc/navigation.md, validity).
   void propagate(const ImuSample* samples, const std::uint8_t* active, double dt_s);
 
   /// Corrects each lane with fixes[lane] (nullptr: no fix for that lane this call), valid at its
@@ -327,8 +328,9 @@ class NavFilter {
 
   /// Propagates the estimate and covariance over [t, t + dt_s) with one IMU sample (rates, body axes,
   /// held constant over the interval). Perfect mode: only advances the time.
-  /// Precondition (TOUCHDOWN_CHECK): 0 < dt_s <= 0.2 and finite (first-order transition matrix:
-  /// the coast between the flip and the entry burn is the only phase flown at 0.2 s).
+  /// Precondition (TOUCHDOWN_CHECK): 0 < dt_s <= 1 and finite (first-order transition matrix and
+  /// gravity over the step: the drone ship flies its coast at 1 s and its ascent at 0.4 s;
+  /// docs/gnc/navigation.md, validity).
   void propagate(const ImuSample& imu, double dt_s);
 
   /// Corrects the estimate with a GNSS fix valid at fix.t_valid_s (<= current time; see the header
