@@ -1268,8 +1268,8 @@ void MissionBatch::Impl::rcs_phase_plane(int i, const Vec3& d_B, bool roll_only,
   const RcsPhasePlane pp{cc.deadband_rad, cc.rate_deadband_radps, cc.phase_plane_gain_s, cc.slew_rate_max_radps,
                          cc.braking_fraction};
   // Pulse-width modulated (rcs_phase_plane_pulse): the shortest pulse is the minimum on-time, and a
-  // pulse removes the rate error it fires on, ending inside the GNC period (Rcs: a command is the
-  // fraction of the step a thruster fires).
+  // pulse brings the rate error it fires on back inside the rate deadband (3/4 of it left), ending
+  // inside the GNC period (Rcs: a command is the fraction of the step a thruster fires).
   // The slew-rate limit applies to the pitch/yaw rate vector, not to each axis
   // (rcs_phase_plane_for_axis): a flip of a booster the ascent left rolled is a turn about a
   // diagonal body axis, which per-axis limits made at sqrt(2) times the slew rate with twice the

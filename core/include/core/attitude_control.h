@@ -129,10 +129,11 @@ struct RcsPulse {
 /// lasting a whole one, so the rate change of one decision no longer grows with the period (at
 /// 1 s and 1 deg/s^2 a whole-period pulse is 1 deg/s against a rate deadband of 0.29 deg/s).
 /// Leaving most of the deadband rather than none: a pulse then only brings the rate back inside
-/// it, which is all the phase plane asks (session 20: the drone ship with its 1 s coast left a
-/// median of 196 kg of nitrogen, 190 kg leaving half the deadband, 165 kg with pulses that null
-/// the error; 190 kg before session 20 with the coast at 0.2 s). At a period up to min_on_s the on-time is min_on_s:
-/// the whole-step pulses of rcs_phase_plane_sign with pulse_s = min_on_s.
+/// it, which is all the phase plane asks (session 20, the drone ship with its coast at 1 s:
+/// median nitrogen left 196-197 kg, 189-191 kg leaving half the deadband; with the ascent still at
+/// 0.2 s, 165-166 kg with pulses that null the error; 189-191 kg before session 20, the coast at
+/// 0.2 s with whole-step pulses). At a period up to min_on_s the on-time is min_on_s: the
+/// whole-step pulses of rcs_phase_plane_sign with pulse_s = min_on_s.
 RcsPulse rcs_phase_plane_pulse(const RcsPhasePlane& p, double theta_rad, double w_radps, double alpha_radps2,
                                double min_on_s, double period_s);
 
