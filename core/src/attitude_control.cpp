@@ -95,6 +95,14 @@ double commanded_rate(const RcsPhasePlane& p, double theta_rad, double alpha_rad
   }
   return std::copysign(w_max, theta_rad);
 }
+
+// The torque sign for the rate error err = commanded rate - rate (rcs_phase_plane_sign).
+int sign_for_rate_error(const RcsPhasePlane& p, double err, double alpha_radps2, double pulse_s) {
+  const double threshold = std::max(p.rate_deadband_radps, kRcsPulseThresholdFraction * std::max(alpha_radps2, 0.0) * pulse_s);
+  if (err > threshold) return 1;
+  if (err < -threshold) return -1;
+  return 0;
+}
 }  // namespace
 
 RcsPhasePlane rcs_phase_plane_for_axis(const RcsPhasePlane& p, double theta_axis_rad, double theta_y_rad,
@@ -106,22 +114,17 @@ RcsPhasePlane rcs_phase_plane_for_axis(const RcsPhasePlane& p, double theta_axis
 }
 
 int rcs_phase_plane_sign(const RcsPhasePlane& p, double theta_rad, double w_radps, double alpha_radps2, double pulse_s) {
-  const double w_cmd = commanded_rate(p, theta_rad, alpha_radps2);
-  const double threshold = std::max(p.rate_deadband_radps, kRcsPulseThresholdFraction * std::max(alpha_radps2, 0.0) * pulse_s);
-  const double err = w_cmd - w_radps;
-  if (err > threshold) return 1;
-  if (err < -threshold) return -1;
-  return 0;
+  return sign_for_rate_error(p, commanded_rate(p, theta_rad, alpha_radps2) - w_radps, alpha_radps2, pulse_s);
 }
 
 RcsPulse rcs_phase_plane_pulse(const RcsPhasePlane& p, double theta_rad, double w_radps, double alpha_radps2,
                                double min_on_s, double period_s) {
   RcsPulse out;
-  out.sign = rcs_phase_plane_sign(p, theta_rad, w_radps, alpha_radps2, min_on_s);
+  const double err = commanded_rate(p, theta_rad, alpha_radps2) - w_radps;
+  out.sign = sign_for_rate_error(p, err, alpha_radps2, min_on_s);
   if (out.sign == 0) return out;
   const double longest = std::max(period_s, min_on_s);
-  const double err = std::fabs(commanded_rate(p, theta_rad, alpha_radps2) - w_radps);
-  const double change = err - kRcsPulseResidualFraction * p.rate_deadband_radps;
+  const double change = std::fabs(err) - kRcsPulseResidualFraction * p.rate_deadband_radps;
   out.on_time_s = alpha_radps2 > 0.0 ? std::clamp(change / alpha_radps2, min_on_s, longest) : longest;
   return out;
 }

@@ -443,6 +443,62 @@ TEST(NavFilter, TransitionFollowsAChangeOfStepSize) {
   }
 }
 
+TEST(NavFilter, OneSecondStepsInAFreeFallCoastDriftAsTheirFirstOrderGravityTermSays) {
+  // The drone ship's coast at 1 s steps (since session 20; the filter's largest step): free fall
+  // 100 km up at 2 km/s, the IMU perfect (zero specific force and inertial rate). The mechanisation
+  // takes gravity at the step's start, so each step's velocity is off by at most about
+  // |dg/dp| v dt^2 / 2 <= 2 GM / r^3 x 2062 m/s x (1 s)^2 / 2 = 3.0 mm/s (docs/gnc/navigation.md,
+  // validity; 1.1 mm/s here, most of the motion horizontal), 25 times less per step at 0.2 s.
+  // Against a GNSS fix a second (0.1 m/s noise) that is small.
+  Truth truth;
+  const Vec3 up = truth.p_E_m.normalized();
+  truth.p_E_m += 100e3 * up;
+  const Vec3 east = Vec3::UnitZ().cross(up).normalized();
+  truth.v_E_mps = 2000.0 * east - 500.0 * up;
+  truth.q_EB = Quat::Identity();
+  const Truth start = truth;
+  const NavFilterConfig fc;
+  auto drift_after = [&](double dt_s, double duration_s) {
+    NavInitialEstimate init;
+    init.p_EBcm_E_m = start.p_E_m;
+    init.v_EBcm_E_mps = start.v_E_mps;
+    init.q_EB = start.q_EB;
+    NavFilter filter(fc, init);
+    ImuSample s;  // free fall: no specific force, no inertial rate
+    Truth t = start;
+    const int steps = static_cast<int>(std::lround(duration_s / dt_s));
+    const int sub = static_cast<int>(std::lround(dt_s / kDt_s));
+    for (int k = 0; k < steps; ++k) {
+      s.t_s = t.t_s;
+      filter.propagate(s, dt_s);
+      for (int j = 0; j < sub; ++j) t.step(Vec3::Zero(), Vec3::Zero());
+    }
+    return std::pair<double, double>((filter.estimate().p_EBcm_E_m - t.p_E_m).norm(),
+                                     (filter.estimate().v_EBcm_E_mps - t.v_E_mps).norm());
+  };
+  const double r = start.p_E_m.norm();
+  const double per_step_1s = 2.0 * fc.gravity.gm_m3ps2 / (r * r * r) * 2062.0 * 0.5;  // dt = 1 s
+  const auto [p1, v1] = drift_after(1.0, 1.0);
+  const auto [p02, v02] = drift_after(0.2, 1.0);
+  EXPECT_LT(v1, per_step_1s);
+  EXPECT_GT(v1, 0.2 * per_step_1s);  // the first-order term is really there
+  // Five steps of 1/25 each: the error per step goes with dt^2.
+  EXPECT_LT(v02, v1 / 4.0);
+  EXPECT_GT(v02, v1 / 6.5);
+  EXPECT_LT(p1, 0.5 * per_step_1s);  // position: the trapezoid of the velocities
+  // Ten seconds without a fix at 1 s: about a centimetre per second (1.2 cm/s, 5.7 cm).
+  const auto [p10, v10] = drift_after(1.0, 10.0);
+  EXPECT_LT(v10, 0.03);
+  EXPECT_LT(p10, 0.15);
+  // Beyond 1 s the first-order transition is not claimed: a precondition.
+  NavInitialEstimate init;
+  init.p_EBcm_E_m = start.p_E_m;
+  init.v_EBcm_E_mps = start.v_E_mps;
+  NavFilter filter(fc, init);
+  EXPECT_THROW(filter.propagate(ImuSample{}, 1.5), std::logic_error);
+  EXPECT_NO_THROW(filter.propagate(ImuSample{}, 1.0));
+}
+
 TEST(NavFilter, GnssUpdateIsTheDenseJosephFormAndInjection) {
   // The update computes the gain and the Joseph form from 15x6 factors (H = [I 0]); compare with the
   // textbook dense expressions: K = P H^T S^-1, P+ = (I - K H) P (I - K H)^T + K R K^T, dx = K y,
