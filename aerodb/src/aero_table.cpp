@@ -73,6 +73,44 @@ inline void locate(const Axis& ax, const double* knots, double x, int& i, double
   }
 }
 
+// locate() for queries x[0..m) of one axis: cell indices i[] and fractions t[]. The same
+// operations as locate() for each query, so the same bits; the axis kind is decided once per
+// block, so that the uniform and binned loops have no branch and vectorise (gathers for the
+// binned axis's tables). Bisection (very uneven axes) stays one query at a time.
+template <class Axis>
+inline void locate_block(const Axis& ax, const double* knots, const double* x, std::size_t m, int* i, double* t) {
+  const int last_cell = ax.n - 2;
+  const double first = ax.first, last = ax.last;
+  if (ax.uniform) {
+    const double top = static_cast<double>(ax.n - 1), inv_step = ax.inv_step;
+#pragma omp simd
+    for (std::size_t k = 0; k < m; ++k) {
+      double u = (x[k] - first) * inv_step;
+      u = u > 0.0 ? u : 0.0;
+      u = u < top ? u : top;
+      int c = static_cast<int>(u);
+      c = c < last_cell ? c : last_cell;
+      i[k] = c;
+      t[k] = snap(u - static_cast<double>(c));
+    }
+  } else if (!ax.bin_start.empty()) {
+    const std::int32_t* bin_start = ax.bin_start.data();
+    const double* inv_width = ax.inv_width.data();
+    const double inv_bin = ax.inv_bin;
+#pragma omp simd
+    for (std::size_t k = 0; k < m; ++k) {
+      double xc = x[k] > first ? x[k] : first;
+      xc = xc < last ? xc : last;
+      int c = bin_start[static_cast<int>((xc - first) * inv_bin)];
+      c += static_cast<int>((c < last_cell) & (xc >= knots[c + 1]));
+      i[k] = c;
+      t[k] = snap((xc - knots[c]) * inv_width[c]);
+    }
+  } else {
+    for (std::size_t k = 0; k < m; ++k) locate(ax, knots, x[k], i[k], t[k]);
+  }
+}
+
 }  // namespace
 
 std::span<const CoefficientInfo> coefficient_catalogue() { return kCatalogue; }
@@ -203,6 +241,7 @@ std::size_t AeroTable::lookup_kernel(std::size_t n, const double* const* inputs,
   // the query is clamped on that axis (the clamped interpolant is flat there). The values are
   // the same operations in the same order either way.
   alignas(64) std::size_t base[kBlock];
+  alignas(64) int cell[kBlock];
   alignas(64) double frac[kActive > 0 ? kActive : 1][kBlock];
   alignas(64) double slope_scale[kSlope ? kBlock : 1];
   alignas(64) unsigned char flag_out[kBlock];
@@ -219,17 +258,21 @@ std::size_t AeroTable::lookup_kernel(std::size_t n, const double* const* inputs,
       const double* x_in = inputs[ax.source_axis] + q0;
       const double* knots = axes_[ax.source_axis].values.data();
       double* t_out = frac[a];
+      locate_block(ax, knots, x_in, m, cell, t_out);
+      const std::size_t stride = ax.stride;
+      const double first = ax.first, last = ax.last;
       for (std::size_t k = 0; k < m; ++k) {
         const double x = x_in[k];
-        int i;
-        locate(ax, knots, x, i, t_out[k]);
-        base[k] += static_cast<std::size_t>(i) * ax.stride;
-        flag_out[k] |= static_cast<unsigned char>((x < ax.first) | (x > ax.last));
+        base[k] += static_cast<std::size_t>(cell[k]) * stride;
+        flag_out[k] |= static_cast<unsigned char>((x < first) | (x > last));
         flag_nan[k] |= static_cast<unsigned char>(x != x);
-        if constexpr (kSlope) {
-          if (a == slope_active) {
-            const double inv_w = ax.uniform ? ax.inv_step : ax.inv_width[static_cast<std::size_t>(i)];
-            slope_scale[k] = (x < ax.first) | (x > ax.last) ? 0.0 : inv_w;
+      }
+      if constexpr (kSlope) {
+        if (a == slope_active) {
+          for (std::size_t k = 0; k < m; ++k) {
+            const double x = x_in[k];
+            const double inv_w = ax.uniform ? ax.inv_step : ax.inv_width[static_cast<std::size_t>(cell[k])];
+            slope_scale[k] = (x < first) | (x > last) ? 0.0 : inv_w;
           }
         }
       }
