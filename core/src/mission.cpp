@@ -212,6 +212,38 @@ struct MissionBatch::Impl {
   std::vector<double> imu_f_B_mps2;
   std::vector<Vec3> predicted_impact_E;
   std::vector<double> predicted_tof_s;
+  std::vector<double> prediction_t;  ///< [s] time of the state predicted_impact_E / predicted_tof_s were flown from
+  std::vector<std::uint8_t> meco_cut_now;  ///< the last range-cutoff prediction came down past the target
+  /// A landing-point prediction a lane asked for in this GNC step, and what its result is for. The
+  /// first prediction of a phase is flown at once (the phase needs a landing point to steer by);
+  /// the periodic ones after it are collected over the GNC pass of all lanes and flown together at
+  /// its end (flush_predictions), their results used from the next step on, as a flight computer's
+  /// background task delivers them one GNC cycle after the state it was given.
+  enum class PredictUse : std::uint8_t { store, store_point, range_cutoff, boostback };
+  struct PredictRequest {
+    int lane = 0;
+    PredictUse use = PredictUse::store;
+    /// The requesting phase: a result that arrives after the phase ended is dropped.
+    MissionPhase phase = MissionPhase::prelaunch;
+    PointState s0{Vec3::Zero(), Vec3::Zero(), 0.0};
+    bool with_entry_burn = false;
+    bool with_landing_burn = false;
+    double stop_alt_m = 0.0;
+    double lit_throttle = -1.0;
+    double t_s = 0.0;  ///< the state's time
+    // range_cutoff: a = along-track unit vector; boostback: a = east_h, b = north_h, c = up, x = thrust acceleration.
+    Vec3 a = Vec3::Zero(), b = Vec3::Zero(), c = Vec3::Zero();
+    double x = 0.0;
+    // Result.
+    bool ok = false;
+    Vec3 impact_E = Vec3::Zero();
+    double tof_s = kNaN;
+  };
+  std::vector<PredictRequest> predictions;
+  /// Flies the requests predictions[from..] and applies their results (apply_prediction), then drops them.
+  void flush_predictions(std::size_t from);
+  /// Applies request k (for boostback, k and the two after it).
+  void apply_prediction(std::size_t k);
   /// Drag scale estimated in flight: measured specific force over the predictor's drag model while
   /// the engines are off (corrects the predictions for C_A, density and head-wind errors).
   std::vector<double> drag_scale;
@@ -378,6 +410,9 @@ struct MissionBatch::Impl {
   /// descent) and the prediction ends where it stops or reaches `stop_alt_m`.
   bool predict_impact(int i, const PointState& s0, bool with_entry_burn, Vec3& impact_E, double& tof_s,
                       double stop_alt_m, bool with_landing_burn = false, double lit_throttle = -1.0) const;
+  /// predict_impact for requests req[0..n) (lane, state, options), flown together; results in
+  /// their ok / impact_E / tof_s. Each result is the one predict_impact gives for that request alone.
+  void predict_impacts(PredictRequest* req, std::size_t n) const;
 };
 
 MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> lanes, MissionOptions opts)
@@ -503,6 +538,8 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   imu_f_B_mps2.assign(3 * unp, 0.0);
   predicted_impact_E.assign(unp, Vec3::Zero());
   predicted_tof_s.assign(unp, kNaN);
+  prediction_t.assign(unp, kNaN);
+  meco_cut_now.assign(unp, 0);
   drag_scale.assign(unp, 1.0);
   last_range_past_m.assign(unp, kNaN);
   meco_planned_t.assign(unp, std::numeric_limits<double>::infinity());
@@ -872,93 +909,99 @@ std::vector<int> MissionBatch::Impl::entry_engines_after_failures(int i) const {
   return set;
 }
 
+void MissionBatch::Impl::flush_predictions(std::size_t from) {
+  if (from < predictions.size()) predict_impacts(predictions.data() + from, predictions.size() - from);
+  for (std::size_t k = from; k < predictions.size(); k += predictions[k].use == PredictUse::boostback ? 3 : 1)
+    apply_prediction(k);
+  predictions.resize(from);
+}
+
+void MissionBatch::Impl::apply_prediction(std::size_t k) {
+  const PredictRequest& r = predictions[k];
+  const std::size_t ui = static_cast<std::size_t>(r.lane);
+  if (phase[ui] != r.phase) return;  // the phase ended in the step that asked
+  const double t = r.t_s;
+  switch (r.use) {
+    case PredictUse::store:
+      if (r.ok) predicted_impact_E[ui] = r.impact_E;
+      predicted_tof_s[ui] = r.ok ? r.tof_s : kNaN;
+      prediction_t[ui] = t;
+      break;
+    case PredictUse::store_point:
+      if (r.ok) predicted_impact_E[ui] = r.impact_E;
+      break;
+    case PredictUse::range_cutoff: {
+      // MECO at the interpolated time the predicted impact's along-track distance past the target
+      // crosses zero; past it already: at the next step.
+      if (r.ok) {
+        const double past = (r.impact_E - p_target_E).dot(r.a);
+        if (past >= 0.0) {
+          meco_cut_now[ui] = 1;
+        } else if (std::isfinite(last_range_past_m[ui]) && past > last_range_past_m[ui]) {
+          const double rate = (past - last_range_past_m[ui]) / (t - last_predict_t[ui]);
+          meco_planned_t[ui] = t + (-past) / rate;
+        }
+        last_range_past_m[ui] = past;
+      }
+      last_predict_t[ui] = t;
+      const double to_cross = std::isfinite(meco_planned_t[ui]) ? meco_planned_t[ui] - t : 0.0;
+      meco_next_predict_t[ui] = t + std::clamp(0.4 * to_cross, 0.5, 6.0);
+      break;
+    }
+    case PredictUse::boostback: {
+      // The velocity change that puts the predicted point on the target (J^-1 miss, J from the
+      // +1 m/s east and north predictions) and the cutoff time it needs at the thrust acceleration.
+      const PredictRequest& re = predictions[k + 1];
+      const PredictRequest& rn = predictions[k + 2];
+      if (!(r.ok && re.ok && rn.ok)) break;
+      const Vec3& east_h = r.a;
+      const Vec3& north_h = r.b;
+      auto horizontal = [&](const Vec3& a) { return Vec3(a - a.dot(r.c) * r.c); };
+      predicted_impact_E[ui] = r.impact_E;
+      const Vec3 miss_E = horizontal(p_target_E - r.impact_E);
+      const Vec3 de = horizontal(re.impact_E - r.impact_E), dn = horizontal(rn.impact_E - r.impact_E);
+      Eigen::Matrix2d J;
+      J << de.dot(east_h), dn.dot(east_h), de.dot(north_h), dn.dot(north_h);
+      const Eigen::Vector2d b(miss_E.dot(east_h), miss_E.dot(north_h));
+      if (std::fabs(J.determinant()) > 1e-6) {
+        const Eigen::Vector2d dv = J.inverse() * b;  // [m/s] east, north
+        const Vec3 dv_E = dv.x() * east_h + dv.y() * north_h;
+        boostback_dir_E[ui] = unit_or(dv_E, boostback_dir_E[ui]);
+        boostback_cut_t[ui] = t + dv_E.norm() / r.x;
+      }
+      break;
+    }
+  }
+}
+
 bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_entry_burn, Vec3& impact_E,
                                         double& tof_s, double stop_alt_m, bool with_landing_burn,
                                         double lit_throttle) const {
+  PredictRequest r;
+  r.lane = i;
+  r.s0 = s0;
+  r.with_entry_burn = with_entry_burn;
+  r.with_landing_burn = with_landing_burn;
+  r.stop_alt_m = stop_alt_m;
+  r.lit_throttle = lit_throttle;
+  predict_impacts(&r, 1);
+  impact_E = r.impact_E;
+  tof_s = r.tof_s;
+  return r.ok;
+}
+
+void MissionBatch::Impl::predict_impacts(PredictRequest* req, std::size_t n_req) const {
   // Point mass over the rotating Earth: gravity, Coriolis and centrifugal terms, drag C_D A (engine
   // first) with US76 density, and optionally the planned entry burn (retrograde, full thrust of its
-  // engines) between its start altitude and end speed. Fixed-step midpoint rule.
+  // engines) between its start altitude and end speed. Fixed-step midpoint rule (classical RK4 in
+  // the high coast). The requests fly together, step by step: every round evaluates the
+  // environment (geodesy, forecast wind, US76, gravitation, drag) at the one point each unfinished
+  // prediction waits for, in vectorised loops over the predictions, and then advances each
+  // prediction's own steps (step sizes, burns, landing-burn trigger) up to the next point it needs.
+  // A prediction's result depends only on its own request, whatever else flies with it.
   const double h_coast = m.descent.predictor_step_s;
   const EngineConfig& ec = m.vehicle().engines.engine;
-  // The lane's entry-burn engines (an engine failure may have changed them) and the propellant the
-  // burn may use before its reserve cut (min_propellant_kg): an engine-out ascent burns longer and
-  // leaves less, and a prediction that flew the whole burn anyway put MECO late and the landing
-  // kilometres long (2000 runs, session 7: every engine-out run missed).
-  const int n_entry = static_cast<int>(entry_engines[static_cast<std::size_t>(i)].size());
-  const double entry_budget_kg =
-      std::max(0.0, mass->lox_kg()[i] + mass->rp1_kg()[i] - m.entry_burn.min_propellant_kg);
-  double entry_burned_kg = 0.0;
-  const double entry_thrust = n_entry * m.entry_burn.throttle * ec.mass_flow_max_kgps * ec.exhaust_velocity_mps;
-  const double entry_flow = n_entry * m.entry_burn.throttle * ec.mass_flow_max_kgps;
-  const double stop_alt = stop_alt_m;
-  PointState s = s0;
-  bool burning_done = !with_entry_burn || !m.entry_burn.enabled;
-  double burn_t = 0;
-  // Landing burn: the landing engine at the predictor's planned throttle (sea-level thrust).
   const LandingBurnConfig& lb = m.landing_burn;
-  // (lit_throttle >= 0: already burning at that throttle.)
-  const double landing_throttle = lit_throttle >= 0.0 ? lit_throttle : lb.predictor.throttle_nominal;
-  const double landing_thrust =
-      with_landing_burn ? landing_throttle * engines->full_thrust_n(lb.engine, i, 101325.0) : 0.0;
-  const double landing_flow = landing_throttle * ec.mass_flow_max_kgps;
-  bool landing = with_landing_burn && lit_throttle >= 0.0;
-  const double k_drag = drag_scale[static_cast<std::size_t>(i)];
-  const WindProfile* wind = forecast_wind[static_cast<std::size_t>(i)];
-  // The environment at a point (geodesy, forecast-relative airflow, US76, gravitation with the
-  // rotating frame's terms and drag): computed once per point and reused for the thrust variants
-  // at the start of a step; the end of a step is the start of the next, so its geodesy is kept.
-  struct PointEnv {
-    double alt = 0;
-    Vec3 v_air = Vec3::Zero();
-    Vec3 a_coast = Vec3::Zero();  // gravitation + Coriolis/centrifugal + drag
-    double speed = 0, airspeed = 0;
-  };
-  auto env_at = [&](const Vec3& p, const Vec3& v, double mass_kg, double sl, double cl, double so, double co, double alt) {
-    PointEnv e;
-    e.alt = alt;
-    e.v_air = v;
-    if (wind) {
-      e.v_air -= ned_to_E(sl, cl, so, co, wind->at(alt));
-    }
-    double temp_k, pres_pa, rho, a_sound;
-    us76_table().view().eval(std::clamp(alt, kUs76MinAltitude_m, kUs76MaxAltitude_m), temp_k, pres_pa, rho, a_sound);
-    if (m.environment.atmosphere == AtmosphereChoice::vacuum) rho = 0.0;
-    e.speed = v.norm();
-    Vec3 a = gravitation_E(dyn->model().gravity, p);
-    a += Vec3(2.0 * omega * v.y() + omega * omega * p.x(), -2.0 * omega * v.x() + omega * omega * p.y(), 0.0);
-    e.airspeed = e.v_air.norm();
-    a -= 0.5 * rho * k_drag * drag_area_m2(e.airspeed / a_sound) * e.airspeed / mass_kg * e.v_air;
-    e.a_coast = a;
-    return e;
-  };
-  auto accel_from = [&](const PointEnv& e, const Vec3& v, double mass_kg, bool burn) {
-    Vec3 a = e.a_coast;
-    if (burn && e.speed > 1.0) a -= entry_thrust / mass_kg * v / e.speed;
-    // The landing burn's thrust against the forecast-relative airflow: the booster flies inside the
-    // holdable cone around it (engine first, statically stable), so in a 10 m/s head wind its
-    // thrust brakes the ground speed harder than a burn against the Earth-relative velocity.
-    if (landing && e.airspeed > 1e-3) a -= landing_thrust / mass_kg * e.v_air / e.airspeed;
-    return a;
-  };
-  double t = 0;
-  double h = h_coast;
-  double g_sl, g_cl, g_so, g_co, g_alt;  // geodesy of s.p_E_m
-  fast_geodetic(ellipsoid, s.p_E_m.x(), s.p_E_m.y(), s.p_E_m.z(), g_sl, g_cl, g_so, g_co, g_alt);
-  // The landing burn's ignition and end fall between step starts, where its trigger and the sink
-  // rate are evaluated: both are interpolated linearly in time between the last two step starts, so
-  // that the steps need not be short for them (0.25 s steps in the last 6 km were 40 % of a
-  // descent prediction's work). Ignition: the step that crossed the trigger is flown again up to
-  // the interpolated crossing, and the burn starts there. End: the point where the sink rate
-  // falls to 1 m/s. The previous step start:
-  struct StepStart {
-    bool valid = false;  // a coast step (no entry burn), usable for the ignition interpolation
-    PointState s{Vec3::Zero(), Vec3::Zero(), 0.0};
-    double t = 0, h = 0, trigger = 0, sink = 0;
-    double sl = 0, cl = 0, so = 0, co = 0, alt = 0;
-  } prev;
-  bool prev_landing = false;  // the previous step start was in the landing burn
-  bool partial = false;       // this step is the partial one up to the ignition
-  double h_limit = std::numeric_limits<double>::infinity();
   // The landing burn's step. 1 s since session 18 (0.5 s before): the predictions of 16 runs moved
   // 0.3 m further from a 0.125 s reference on average (6.5 m for the entry burn's, 3.9 m for the
   // descent's), for 7 fewer steps in each of the about 75 predictions per run that fly the burn.
@@ -971,134 +1014,413 @@ bool MissionBatch::Impl::predict_impact(int i, const PointState& s0, bool with_e
   // cost of those steps. Below this height the landing burn's trigger is evaluated at step starts
   // and interpolated between them: those steps stay short.
   constexpr double kHighCoastHeight_m = 12000.0;
+  constexpr int kMaxSteps = 4000;
   const double h_high = m.descent.predictor_high_step_s;
-  for (int k = 0; k < 4000; ++k) {
-    h = h_coast;
-    const PointEnv e0 = env_at(s.p_E_m, s.v_E_mps, s.mass_kg, g_sl, g_cl, g_so, g_co, g_alt);
-    const double alt0 = e0.alt;
-    const Vec3 a0 = accel_from(e0, s.v_E_mps, s.mass_kg, false);
-    double trigger = -std::numeric_limits<double>::infinity();  // >= 0: stopping needs the whole burn
-    double sink_now = 0;
-    if (with_landing_burn) {
-      const double sink = -s.v_E_mps.dot(s.p_E_m.normalized());
-      sink_now = sink;
-      const double height = alt0 - stop_alt;
-      if (!landing && !partial && sink > 0 && height < 10000.0 && height > 0) {
-        trigger = sink * sink / (2.0 * height) - (landing_thrust / s.mass_kg + a0.dot(s.p_E_m.normalized()));
-        if (trigger >= 0.0) {
-          if (prev.valid && std::isfinite(prev.trigger) && prev.trigger < 0.0) {
-            // Crossed inside the last step: fly it again up to the crossing.
-            h_limit = std::max(prev.h * prev.trigger / (prev.trigger - trigger), 1e-3);
-            s = prev.s;
-            t = prev.t;
-            g_sl = prev.sl, g_cl = prev.cl, g_so = prev.so, g_co = prev.co, g_alt = prev.alt;
-            prev.valid = false;
-            partial = true;
-            continue;
+
+  // The environment at a point: computed once per point and reused for the thrust variants at the
+  // start of a step; the end of a step is the start of the next.
+  struct PointEnv {
+    double alt = 0;
+    Vec3 v_air = Vec3::Zero();
+    Vec3 a_coast = Vec3::Zero();  // gravitation + Coriolis/centrifugal + drag
+    double speed = 0, airspeed = 0;
+  };
+  // The landing burn's ignition and end fall between step starts, where its trigger and the sink
+  // rate are evaluated: both are interpolated linearly in time between the last two step starts, so
+  // that the steps need not be short for them (0.25 s steps in the last 6 km were 40 % of a
+  // descent prediction's work). Ignition: the step that crossed the trigger is flown again up to
+  // the interpolated crossing, and the burn starts there. End: the point where the sink rate
+  // falls to 1 m/s. The previous step start:
+  struct StepStart {
+    bool valid = false;  // a coast step (no entry burn), usable for the ignition interpolation
+    PointState s{Vec3::Zero(), Vec3::Zero(), 0.0};
+    double t = 0, h = 0, trigger = 0, sink = 0;
+    PointEnv e;
+  };
+  // One prediction in flight. `wait` is what the point it waits for is: the step's end (which is
+  // also the next step's start) or an RK4 / midpoint stage inside the step.
+  enum class Wait : std::uint8_t { step_end, stage2, stage3, stage4, midpoint };
+  struct Flight {
+    // Constants of the request.
+    int n_entry = 0;
+    double entry_budget_kg = 0, entry_thrust = 0, entry_flow = 0;
+    double landing_thrust = 0, landing_flow = 0, stop_alt = 0, k_drag = 1;
+    bool with_landing_burn = false;
+    const WindProfile* wind = nullptr;
+    // State.
+    PointState s{Vec3::Zero(), Vec3::Zero(), 0.0};
+    double t = 0, h = 0, burn_t = 0, entry_burned_kg = 0;
+    double h_limit = std::numeric_limits<double>::infinity();
+    bool burning_done = false, landing = false, partial = false, prev_landing = false, started = false;
+    bool done = false;
+    int steps = 0;
+    StepStart prev;
+    PointEnv e0;  // environment at s
+    // The step in progress.
+    Wait wait = Wait::step_end;
+    bool burn = false;
+    double alt0 = 0, flow = 0;
+    Vec3 a0 = Vec3::Zero(), v2 = Vec3::Zero(), a2 = Vec3::Zero(), v3 = Vec3::Zero(), a3 = Vec3::Zero();
+    Vec3 p_next = Vec3::Zero(), v_next = Vec3::Zero();
+    // The point the flight waits for.
+    Vec3 q_p = Vec3::Zero(), q_v = Vec3::Zero();
+    double q_mass = 0;
+  };
+  std::vector<Flight> fl(n_req);
+  for (std::size_t j = 0; j < n_req; ++j) {
+    const PredictRequest& r = req[j];
+    Flight& f = fl[j];
+    const int i = r.lane;
+    // The lane's entry-burn engines (an engine failure may have changed them) and the propellant the
+    // burn may use before its reserve cut (min_propellant_kg): an engine-out ascent burns longer and
+    // leaves less, and a prediction that flew the whole burn anyway put MECO late and the landing
+    // kilometres long (2000 runs, session 7: every engine-out run missed).
+    f.n_entry = static_cast<int>(entry_engines[static_cast<std::size_t>(i)].size());
+    f.entry_budget_kg = std::max(0.0, mass->lox_kg()[i] + mass->rp1_kg()[i] - m.entry_burn.min_propellant_kg);
+    f.entry_thrust = f.n_entry * m.entry_burn.throttle * ec.mass_flow_max_kgps * ec.exhaust_velocity_mps;
+    f.entry_flow = f.n_entry * m.entry_burn.throttle * ec.mass_flow_max_kgps;
+    f.burning_done = !r.with_entry_burn || !m.entry_burn.enabled;
+    // Landing burn: the landing engine at the predictor's planned throttle (sea-level thrust).
+    // (lit_throttle >= 0: already burning at that throttle.)
+    const double landing_throttle = r.lit_throttle >= 0.0 ? r.lit_throttle : lb.predictor.throttle_nominal;
+    f.landing_thrust = r.with_landing_burn ? landing_throttle * engines->full_thrust_n(lb.engine, i, 101325.0) : 0.0;
+    f.landing_flow = landing_throttle * ec.mass_flow_max_kgps;
+    f.landing = r.with_landing_burn && r.lit_throttle >= 0.0;
+    f.with_landing_burn = r.with_landing_burn;
+    f.stop_alt = r.stop_alt_m;
+    f.k_drag = drag_scale[static_cast<std::size_t>(i)];
+    f.wind = forecast_wind[static_cast<std::size_t>(i)];
+    f.s = r.s0;
+    f.q_p = r.s0.p_E_m;
+    f.q_v = r.s0.v_E_mps;
+    f.q_mass = r.s0.mass_kg;
+  }
+
+  auto accel_from = [&](const Flight& f, const PointEnv& e, const Vec3& v, double mass_kg, bool burn) {
+    Vec3 a = e.a_coast;
+    if (burn && e.speed > 1.0) a -= f.entry_thrust / mass_kg * v / e.speed;
+    // The landing burn's thrust against the forecast-relative airflow: the booster flies inside the
+    // holdable cone around it (engine first, statically stable), so in a 10 m/s head wind its
+    // thrust brakes the ground speed harder than a burn against the Earth-relative velocity.
+    if (f.landing && e.airspeed > 1e-3) a -= f.landing_thrust / mass_kg * e.v_air / e.airspeed;
+    return a;
+  };
+  auto finish = [&](std::size_t j, bool ok, const Vec3& impact, double tof) {
+    fl[j].done = true;
+    req[j].ok = ok;
+    if (ok) {
+      req[j].impact_E = impact;
+      req[j].tof_s = tof;
+    }
+  };
+  // A step from f.s with environment f.e0 (the body of the former one-prediction loop up to the
+  // stage points); false when the prediction ended (impact, or the step budget).
+  auto begin_step = [&](std::size_t j) {
+    Flight& f = fl[j];
+    for (;;) {
+      if (f.steps++ >= kMaxSteps) {
+        finish(j, false, Vec3::Zero(), 0.0);
+        return;
+      }
+      f.h = h_coast;
+      const PointEnv& e0 = f.e0;
+      f.alt0 = e0.alt;
+      f.a0 = accel_from(f, e0, f.s.v_E_mps, f.s.mass_kg, false);
+      double trigger = -std::numeric_limits<double>::infinity();  // >= 0: stopping needs the whole burn
+      double sink_now = 0;
+      if (f.with_landing_burn) {
+        const double sink = -f.s.v_E_mps.dot(f.s.p_E_m.normalized());
+        sink_now = sink;
+        const double height = f.alt0 - f.stop_alt;
+        if (!f.landing && !f.partial && sink > 0 && height < 10000.0 && height > 0) {
+          trigger = sink * sink / (2.0 * height) - (f.landing_thrust / f.s.mass_kg + f.a0.dot(f.s.p_E_m.normalized()));
+          if (trigger >= 0.0) {
+            if (f.prev.valid && std::isfinite(f.prev.trigger) && f.prev.trigger < 0.0) {
+              // Crossed inside the last step: fly it again up to the crossing.
+              f.h_limit = std::max(f.prev.h * f.prev.trigger / (f.prev.trigger - trigger), 1e-3);
+              f.s = f.prev.s;
+              f.t = f.prev.t;
+              f.e0 = f.prev.e;
+              f.prev.valid = false;
+              f.partial = true;
+              continue;
+            }
+            f.landing = true;
           }
-          landing = true;
+        }
+        if (f.landing && sink < 1.0) {
+          const double fr = f.prev_landing && f.prev.sink > 1.0 ? (f.prev.sink - 1.0) / (f.prev.sink - sink) : 1.0;
+          const Vec3 impact = f.prev_landing ? Vec3(f.prev.s.p_E_m + fr * (f.s.p_E_m - f.prev.s.p_E_m)) : f.s.p_E_m;
+          finish(j, true, impact, f.prev_landing ? f.prev.t + fr * (f.t - f.prev.t) : f.t);
+          return;
         }
       }
-      if (landing && sink < 1.0) {
-        const double f = prev_landing && prev.sink > 1.0 ? (prev.sink - 1.0) / (prev.sink - sink) : 1.0;
-        impact_E = prev_landing ? Vec3(prev.s.p_E_m + f * (s.p_E_m - prev.s.p_E_m)) : s.p_E_m;
-        tof_s = prev_landing ? prev.t + f * (t - prev.t) : t;
-        return true;
+      // Entry-burn window (decided at the start of the step). The step is cut to land on the burn's
+      // start altitude, end speed and longest duration (a 1 s step would move the burn's end by up to
+      // 60 m/s: kilometres at the ground).
+      const Vec3 up = f.s.p_E_m.normalized();
+      const double sink = -f.s.v_E_mps.dot(up);
+      const bool high = h_high > 0.0 && !f.landing && f.alt0 - f.stop_alt > kHighCoastHeight_m;
+      double hs = high ? h_high : f.h;
+      f.burn = false;
+      if (!f.burning_done && sink > 0 && f.alt0 < m.entry_burn.start_altitude_m + 1e-6) {
+        const double speed0 = f.s.v_E_mps.norm();
+        f.burn = speed0 > m.entry_burn.end_speed_mps + 0.05 && f.burn_t < m.entry_burn.max_duration_s - 1e-6 &&
+                 f.entry_burned_kg < f.entry_budget_kg - 1e-6 && f.n_entry > 0;
+        if (!f.burn) {
+          f.burning_done = true;
+        } else {
+          hs = f.h;
+          const double decel = f.entry_thrust / f.s.mass_kg - f.a0.dot(f.s.v_E_mps / speed0);
+          if (decel > 0) hs = std::min(hs, std::max((speed0 - m.entry_burn.end_speed_mps) / decel, 0.01));
+          hs = std::min(hs, m.entry_burn.max_duration_s - f.burn_t);
+          hs = std::min(hs, (f.entry_budget_kg - f.entry_burned_kg) / f.entry_flow);
+        }
+      } else if (!f.burning_done && sink > 0) {
+        // To just past the burn's start altitude, falling with the present vertical acceleration
+        // (gravity, nearly: the positive root of dz = sink t + a t^2 / 2, in the form without
+        // cancellation). Until session 18 the fall was at the present sink rate: gravity carried the
+        // step's end 0.5 g h^2 past the start (20 m at 2 s), and the range cutoff's predictions were
+        // 9 m from the reference on average instead of 3.5 m.
+        const double dz = std::max(f.alt0 - m.entry_burn.start_altitude_m, 0.0);
+        const double a_down = -f.a0.dot(up);
+        const double t_start =
+            a_down > 0.0 ? 2.0 * dz / (sink + std::sqrt(sink * sink + 2.0 * a_down * dz)) : dz / sink;
+        hs = std::min(hs, t_start + 1e-3);
+      }
+      if (f.landing) hs = std::min(hs, kLandingBurnStep_s);
+      hs = std::min(hs, f.h_limit);
+      f.h_limit = std::numeric_limits<double>::infinity();
+      f.h = hs;
+      f.flow = (f.burn ? f.entry_flow : 0.0) + (f.landing ? f.landing_flow : 0.0);
+      if (f.with_landing_burn) {
+        f.prev.valid = !f.burn && !f.landing && !f.partial;
+        f.prev.s = f.s;
+        f.prev.t = f.t;
+        f.prev.h = f.h;
+        f.prev.trigger = trigger;
+        f.prev.sink = sink_now;
+        f.prev.e = f.e0;
+        f.prev_landing = f.landing;
+      }
+      const double h = f.h;
+      const Vec3& p = f.s.p_E_m;
+      const Vec3& v = f.s.v_E_mps;
+      if (high && !f.burn) {  // RK4 (no thrust, constant mass)
+        f.v2 = v + 0.5 * h * f.a0;
+        f.q_p = p + 0.5 * h * v;
+        f.q_v = f.v2;
+        f.q_mass = f.s.mass_kg;
+        f.wait = Wait::stage2;
+      } else {  // midpoint rule
+        const Vec3 a0b = f.burn || f.landing ? accel_from(f, e0, v, f.s.mass_kg, f.burn) : f.a0;
+        f.v2 = v + 0.5 * h * a0b;  // v_mid
+        f.q_p = p + 0.5 * h * v;
+        f.q_v = f.v2;
+        f.q_mass = f.s.mass_kg - 0.5 * h * f.flow;
+        f.wait = Wait::midpoint;
+      }
+      return;
+    }
+  };
+  // The step's end is known: wait for its environment.
+  auto end_step = [&](Flight& f, const Vec3& p_next, const Vec3& v_next) {
+    f.p_next = p_next;
+    f.v_next = v_next;
+    if (f.burn) {
+      f.burn_t += f.h;
+      f.entry_burned_kg += f.h * f.entry_flow;
+    }
+    f.q_p = p_next;
+    f.q_v = v_next;
+    f.q_mass = f.s.mass_kg - f.h * f.flow;
+    f.wait = Wait::step_end;
+  };
+  auto consume = [&](std::size_t j, const PointEnv& e) {
+    Flight& f = fl[j];
+    const double h = f.h;
+    const Vec3& p = f.s.p_E_m;
+    const Vec3& v = f.s.v_E_mps;
+    switch (f.wait) {
+      case Wait::step_end:
+        if (f.started) {
+          if (e.alt <= f.stop_alt) {
+            const double fr = (f.alt0 - f.stop_alt) / std::max(f.alt0 - e.alt, 1e-9);
+            finish(j, true, Vec3(p + fr * (f.p_next - p)), f.t + fr * h);
+            return;
+          }
+          f.s.p_E_m = f.p_next;
+          f.s.v_E_mps = f.v_next;
+          f.s.mass_kg -= h * f.flow;
+          f.t += h;
+          if (f.partial) {  // at the interpolated ignition point
+            f.partial = false;
+            f.landing = true;
+          }
+        }
+        f.started = true;
+        f.e0 = e;
+        begin_step(j);
+        return;
+      case Wait::stage2:
+        f.a2 = accel_from(f, e, f.q_v, f.q_mass, f.burn);
+        f.v3 = v + 0.5 * h * f.a2;
+        f.q_p = p + 0.5 * h * f.v2;
+        f.q_v = f.v3;
+        f.wait = Wait::stage3;
+        return;
+      case Wait::stage3: {
+        f.a3 = accel_from(f, e, f.q_v, f.q_mass, f.burn);
+        const Vec3 v4 = v + h * f.a3;
+        f.q_p = p + h * f.v3;
+        f.q_v = v4;
+        f.wait = Wait::stage4;
+        return;
+      }
+      case Wait::stage4: {
+        const Vec3 a4 = accel_from(f, e, f.q_v, f.q_mass, f.burn);
+        const Vec3& v4 = f.q_v;
+        end_step(f, p + (h / 6.0) * (v + 2.0 * f.v2 + 2.0 * f.v3 + v4),
+                 v + (h / 6.0) * (f.a0 + 2.0 * f.a2 + 2.0 * f.a3 + a4));
+        return;
+      }
+      case Wait::midpoint: {
+        const Vec3 a_mid = accel_from(f, e, f.q_v, f.q_mass, f.burn);
+        end_step(f, p + h * f.v2, v + h * a_mid);
+        return;
       }
     }
-    // Entry-burn window (decided at the start of the step). The step is cut to land on the burn's
-    // start altitude, end speed and longest duration (a 1 s step would move the burn's end by up to
-    // 60 m/s: kilometres at the ground).
-    const Vec3 up = s.p_E_m.normalized();
-    const double sink = -s.v_E_mps.dot(up);
-    const bool high = h_high > 0.0 && !landing && alt0 - stop_alt > kHighCoastHeight_m;
-    double hs = high ? h_high : h;
-    bool burn = false;
-    if (!burning_done && sink > 0 && alt0 < m.entry_burn.start_altitude_m + 1e-6) {
-      const double speed0 = s.v_E_mps.norm();
-      burn = speed0 > m.entry_burn.end_speed_mps + 0.05 && burn_t < m.entry_burn.max_duration_s - 1e-6 &&
-             entry_burned_kg < entry_budget_kg - 1e-6 && n_entry > 0;
-      if (!burn) {
-        burning_done = true;
-      } else {
-        hs = h;
-        const double decel = entry_thrust / s.mass_kg - a0.dot(s.v_E_mps / speed0);
-        if (decel > 0) hs = std::min(hs, std::max((speed0 - m.entry_burn.end_speed_mps) / decel, 0.01));
-        hs = std::min(hs, m.entry_burn.max_duration_s - burn_t);
-        hs = std::min(hs, (entry_budget_kg - entry_burned_kg) / entry_flow);
+  };
+
+  // Rounds: the environment at every waiting point, then each flight advances.
+  // The waiting points and their environment, one array per component over the flights in flight.
+  struct Scratch {
+    std::vector<double> px, py, pz, vx, vy, vz, mass, k_drag, alt, sl, cl, so, co;
+    std::vector<double> ax, ay, az, gx, gy, gz, speed, airspeed;  // air velocity, coast acceleration
+    void resize(std::size_t k) {
+      for (auto* a : {&px, &py, &pz, &vx, &vy, &vz, &mass, &k_drag, &alt, &sl, &cl, &so, &co, &ax, &ay, &az, &gx, &gy,
+                      &gz, &speed, &airspeed})
+        a->resize(k);
+    }
+  } w;
+  std::vector<std::size_t> live;
+  live.reserve(n_req);
+  for (std::size_t j = 0; j < n_req; ++j) live.push_back(j);
+  const Us76TableView atm = us76_table().view();
+  const GravityField& grav = dyn->model().gravity;
+  const bool vacuum = m.environment.atmosphere == AtmosphereChoice::vacuum;
+  const double om = omega;
+  const FastEllipsoid el = ellipsoid;
+  const double* drag_table = drag_area_by_mach.data();
+  const std::size_t drag_last = drag_area_by_mach.size() - 2;
+  const double drag_step = drag_mach_step;
+  while (!live.empty()) {
+    const std::size_t nl = live.size();
+    // Padded to whole vectors of 8 with copies of the first point (their values are not used), so
+    // that every point is evaluated by the loops' vector bodies: a round has a few points, which a
+    // loop of nl would leave to its scalar remainder.
+    constexpr std::size_t kVec = 8;
+    const std::size_t nv = (nl + kVec - 1) / kVec * kVec;
+    w.resize(nv);
+    for (std::size_t l = 0; l < nv; ++l) {
+      const Flight& f = fl[live[l < nl ? l : 0]];
+      w.px[l] = f.q_p.x(), w.py[l] = f.q_p.y(), w.pz[l] = f.q_p.z();
+      w.vx[l] = f.q_v.x(), w.vy[l] = f.q_v.y(), w.vz[l] = f.q_v.z();
+      w.mass[l] = f.q_mass;
+      w.k_drag[l] = f.k_drag;
+    }
+    {
+      double* __restrict alt = w.alt.data();
+      double* __restrict sl = w.sl.data();
+      double* __restrict cl = w.cl.data();
+      double* __restrict so = w.so.data();
+      double* __restrict co = w.co.data();
+      const double* __restrict px = w.px.data();
+      const double* __restrict py = w.py.data();
+      const double* __restrict pz = w.pz.data();
+      for (std::size_t b = 0; b < nv; b += kVec) {
+#pragma omp simd
+        for (std::size_t l = b; l < b + kVec; ++l)
+          fast_geodetic(el, px[l], py[l], pz[l], sl[l], cl[l], so[l], co[l], alt[l]);
       }
-    } else if (!burning_done && sink > 0) {
-      // To just past the burn's start altitude, falling with the present vertical acceleration
-      // (gravity, nearly: the positive root of dz = sink t + a t^2 / 2, in the form without
-      // cancellation). Until session 18 the fall was at the present sink rate: gravity carried the
-      // step's end 0.5 g h^2 past the start (20 m at 2 s), and the range cutoff's predictions were
-      // 9 m from the reference on average instead of 3.5 m.
-      const double dz = std::max(alt0 - m.entry_burn.start_altitude_m, 0.0);
-      const double a_down = -a0.dot(up);
-      const double t_start = a_down > 0.0 ? 2.0 * dz / (sink + std::sqrt(sink * sink + 2.0 * a_down * dz)) : dz / sink;
-      hs = std::min(hs, t_start + 1e-3);
     }
-    if (landing) hs = std::min(hs, kLandingBurnStep_s);
-    hs = std::min(hs, h_limit);
-    h_limit = std::numeric_limits<double>::infinity();
-    h = hs;
-    const double flow = (burn ? entry_flow : 0.0) + (landing ? landing_flow : 0.0);
-    // The acceleration at a point of this step, mass m_kg.
-    auto accel_at = [&](const Vec3& p, const Vec3& v, double m_kg) {
-      double q_sl, q_cl, q_so, q_co, q_alt;
-      fast_geodetic(ellipsoid, p.x(), p.y(), p.z(), q_sl, q_cl, q_so, q_co, q_alt);
-      return accel_from(env_at(p, v, m_kg, q_sl, q_cl, q_so, q_co, q_alt), v, m_kg, burn);
-    };
-    Vec3 p_next, v_next;
-    if (high && !burn) {  // RK4 (no thrust, constant mass)
-      const Vec3 v2 = s.v_E_mps + 0.5 * h * a0;
-      const Vec3 a2 = accel_at(s.p_E_m + 0.5 * h * s.v_E_mps, v2, s.mass_kg);
-      const Vec3 v3 = s.v_E_mps + 0.5 * h * a2;
-      const Vec3 a3 = accel_at(s.p_E_m + 0.5 * h * v2, v3, s.mass_kg);
-      const Vec3 v4 = s.v_E_mps + h * a3;
-      const Vec3 a4 = accel_at(s.p_E_m + h * v3, v4, s.mass_kg);
-      p_next = s.p_E_m + (h / 6.0) * (s.v_E_mps + 2.0 * v2 + 2.0 * v3 + v4);
-      v_next = s.v_E_mps + (h / 6.0) * (a0 + 2.0 * a2 + 2.0 * a3 + a4);
-    } else {  // midpoint rule
-      const Vec3 a0b = burn || landing ? accel_from(e0, s.v_E_mps, s.mass_kg, burn) : a0;
-      const Vec3 v_mid = s.v_E_mps + 0.5 * h * a0b;
-      const Vec3 a_mid = accel_at(s.p_E_m + 0.5 * h * s.v_E_mps, v_mid, s.mass_kg - 0.5 * h * flow);
-      p_next = s.p_E_m + h * v_mid;
-      v_next = s.v_E_mps + h * a_mid;
+    // The forecast wind (each lane's own profile: a search, one prediction at a time).
+    for (std::size_t l = 0; l < nv; ++l) {
+      if (l >= nl) {  // padding: the first point's
+        w.ax[l] = w.ax[0], w.ay[l] = w.ay[0], w.az[l] = w.az[0];
+        continue;
+      }
+      const Flight& f = fl[live[l]];
+      Vec3 v_air(w.vx[l], w.vy[l], w.vz[l]);
+      if (f.wind) v_air -= ned_to_E(w.sl[l], w.cl[l], w.so[l], w.co[l], f.wind->at(w.alt[l]));
+      w.ax[l] = v_air.x(), w.ay[l] = v_air.y(), w.az[l] = v_air.z();
     }
-    if (with_landing_burn) {
-      prev.valid = !burn && !landing && !partial;
-      prev.s = s;
-      prev.t = t;
-      prev.h = h;
-      prev.trigger = trigger;
-      prev.sink = sink_now;
-      prev.sl = g_sl, prev.cl = g_cl, prev.so = g_so, prev.co = g_co, prev.alt = g_alt;
-      prev_landing = landing;
+    {
+      const double* __restrict px = w.px.data();
+      const double* __restrict py = w.py.data();
+      const double* __restrict pz = w.pz.data();
+      const double* __restrict vx = w.vx.data();
+      const double* __restrict vy = w.vy.data();
+      const double* __restrict vz = w.vz.data();
+      const double* __restrict mass_kg = w.mass.data();
+      const double* __restrict k_drag = w.k_drag.data();
+      const double* __restrict alt = w.alt.data();
+      const double* __restrict wx = w.ax.data();
+      const double* __restrict wy = w.ay.data();
+      const double* __restrict wz = w.az.data();
+      double* __restrict gx = w.gx.data();
+      double* __restrict gy = w.gy.data();
+      double* __restrict gz = w.gz.data();
+      double* __restrict speed = w.speed.data();
+      double* __restrict airspeed = w.airspeed.data();
+      // Whole vectors of kVec (a fixed trip count: the vectoriser's cost model sends a loop of a
+      // few iterations to its scalar version).
+      for (std::size_t b = 0; b < nv; b += kVec) {
+#pragma omp simd
+        for (std::size_t l = b; l < b + kVec; ++l) {
+          double temp_k, pres_pa, rho, a_sound;
+          const double z = alt[l] < kUs76MinAltitude_m                     // std::clamp, as before
+                               ? kUs76MinAltitude_m
+                               : (kUs76MaxAltitude_m < alt[l] ? kUs76MaxAltitude_m : alt[l]);
+          atm.eval(z, temp_k, pres_pa, rho, a_sound);
+          if (vacuum) rho = 0.0;
+          speed[l] = std::sqrt(vx[l] * vx[l] + vy[l] * vy[l] + vz[l] * vz[l]);
+          double ax, ay, az;
+          gravitation_E(grav, px[l], py[l], pz[l], ax, ay, az);
+          ax += 2.0 * om * vy[l] + om * om * px[l];
+          ay += -2.0 * om * vx[l] + om * om * py[l];
+          az += 0.0;  // as the former Vec3 sum (it turns -0 into +0)
+          const double as = std::sqrt(wx[l] * wx[l] + wy[l] * wy[l] + wz[l] * wz[l]);
+          airspeed[l] = as;
+          // drag_area_m2(as / a_sound), inline.
+          const double mach = as / a_sound;
+          const double u = (mach < 0.0 ? 0.0 : mach) / drag_step;  // std::max(mach, 0.0), as drag_area_m2
+          const std::size_t cell_raw = static_cast<std::size_t>(u);
+          const std::size_t cell = cell_raw < drag_last ? cell_raw : drag_last;
+          const double fr_raw = u - static_cast<double>(cell);
+          const double fr = 1.0 < fr_raw ? 1.0 : fr_raw;  // std::min(fr_raw, 1.0)
+          const double cda = drag_table[cell] + fr * (drag_table[cell + 1] - drag_table[cell]);
+          const double drag = 0.5 * rho * k_drag[l] * cda * as / mass_kg[l];
+          gx[l] = ax - drag * wx[l];
+          gy[l] = ay - drag * wy[l];
+          gz[l] = az - drag * wz[l];
+        }
+      }
     }
-    double alt_next;
-    fast_geodetic(ellipsoid, p_next.x(), p_next.y(), p_next.z(), g_sl, g_cl, g_so, g_co, alt_next);
-    g_alt = alt_next;
-    if (burn) {
-      burn_t += h;
-      entry_burned_kg += h * entry_flow;
+    for (std::size_t l = 0; l < nl; ++l) {
+      PointEnv e;
+      e.alt = w.alt[l];
+      e.v_air = Vec3(w.ax[l], w.ay[l], w.az[l]);
+      e.a_coast = Vec3(w.gx[l], w.gy[l], w.gz[l]);
+      e.speed = w.speed[l];
+      e.airspeed = w.airspeed[l];
+      consume(live[l], e);
     }
-    if (alt_next <= stop_alt) {
-      const double f = (alt0 - stop_alt) / std::max(alt0 - alt_next, 1e-9);
-      impact_E = s.p_E_m + f * (p_next - s.p_E_m);
-      tof_s = t + f * h;
-      return true;
-    }
-    s.p_E_m = p_next;
-    s.v_E_mps = v_next;
-    s.mass_kg -= h * flow;
-    t += h;
-    if (partial) {  // at the interpolated ignition point
-      partial = false;
-      landing = true;
-    }
+    std::size_t kept = 0;
+    for (std::size_t l = 0; l < nl; ++l)
+      if (!fl[live[l]].done) live[kept++] = live[l];
+    live.resize(kept);
   }
-  return false;
 }
 
 void MissionBatch::Impl::event(int i, MissionEvent e, double t, const std::string& note) {
@@ -1369,6 +1691,7 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
   std::fill(ff_set.begin(), ff_set.end(), 0);
   std::fill(stiff_due.begin(), stiff_due.end(), 0);
   for (int i = 0; i < n; ++i) gnc_lane(i, t, h_gnc);
+  flush_predictions(0);
   body_aero_lanes();
   const std::size_t un = static_cast<std::size_t>(n);
   AttitudeControlInputs ain{dir_x.data(), dir_y.data(), dir_z.data(), roll_err.data(), w_x.data(), w_y.data(),
@@ -1691,17 +2014,29 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
     t_phase[ui] = t;
   };
   auto horizontal = [&](const Vec3& a) { return Vec3(a - a.dot(up_E) * up_E); };
+  // A prediction request from the present state (see PredictRequest): `now` flies it at once.
+  auto request = [&](PredictUse use, bool with_entry, bool with_landing, double stop_alt, double lit_throttle) {
+    PredictRequest r;
+    r.lane = i;
+    r.use = use;
+    r.phase = ph;
+    r.s0 = PointState{p, v, mass_kg};
+    r.with_entry_burn = with_entry;
+    r.with_landing_burn = with_landing;
+    r.stop_alt_m = stop_alt;
+    r.lit_throttle = lit_throttle;
+    r.t_s = t;
+    return r;
+  };
+  // The landing point (and time of flight) every period_s: the phase's first at once, the later ones
+  // at the end of this GNC pass, used from the next step (PredictRequest).
   auto update_prediction = [&](bool with_entry, double period_s) {
     if (t - last_predict_t[ui] < period_s) return;
+    const bool first = last_predict_t[ui] < -1e8;  // reset to -1e9 on entering a phase
     last_predict_t[ui] = t;
-    Vec3 impact;
-    double tof;
-    if (predict_impact(i, PointState{p, v, mass_kg}, with_entry, impact, tof, m.target.alt_m + h_td, true)) {
-      predicted_impact_E[ui] = impact;
-      predicted_tof_s[ui] = tof;
-    } else {
-      predicted_tof_s[ui] = kNaN;
-    }
+    const std::size_t k = predictions.size();
+    predictions.push_back(request(PredictUse::store, with_entry, true, m.target.alt_m + h_td, -1.0));
+    if (first) flush_predictions(k);
   };
 
   const AscentConfig& asc = m.ascent;
@@ -1807,25 +2142,15 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       bool range_cutoff = false;
       if (asc.meco_on_predicted_impact && ph == MissionPhase::gravity_turn && t >= asc.meco_predict_start_s) {
         if (t >= meco_planned_t[ui]) range_cutoff = true;
+        if (meco_cut_now[ui]) range_cutoff = true;  // the last prediction came down past the target
         if (!range_cutoff && t >= meco_next_predict_t[ui] - 1e-9) {
-          const double booster_mass = mass_kg - (upper_attached[ui] ? m.upper_stage.mass_kg : 0.0);
-          Vec3 impact;
-          double tof;
-          if (predict_impact(i, PointState{p, v, booster_mass}, true, impact, tof, m.target.alt_m)) {
-            const Vec3 up_T = R_EG.col(2) * -1.0;
-            const Vec3 track = unit_or((p_target_E - p_launch_E) - (p_target_E - p_launch_E).dot(up_T) * up_T, east_E);
-            const double past = (impact - p_target_E).dot(track);
-            if (past >= 0.0) {
-              range_cutoff = true;
-            } else if (std::isfinite(last_range_past_m[ui]) && past > last_range_past_m[ui]) {
-              const double rate = (past - last_range_past_m[ui]) / (t - last_predict_t[ui]);
-              meco_planned_t[ui] = t + (-past) / rate;
-            }
-            last_range_past_m[ui] = past;
-          }
-          last_predict_t[ui] = t;
-          const double to_cross = std::isfinite(meco_planned_t[ui]) ? meco_planned_t[ui] - t : 0.0;
-          meco_next_predict_t[ui] = t + std::clamp(0.4 * to_cross, 0.5, 6.0);
+          // Flown at the end of this GNC pass; apply_prediction plans the cutoff and the next one.
+          PredictRequest r = request(PredictUse::range_cutoff, true, false, m.target.alt_m, -1.0);
+          r.s0.mass_kg = mass_kg - (upper_attached[ui] ? m.upper_stage.mass_kg : 0.0);  // the booster alone
+          const Vec3 up_T = R_EG.col(2) * -1.0;
+          r.a = unit_or((p_target_E - p_launch_E) - (p_target_E - p_launch_E).dot(up_T) * up_T, east_E);
+          predictions.push_back(r);
+          meco_next_predict_t[ui] = std::numeric_limits<double>::infinity();  // set when applied
         }
       }
       // The planned cut-off time falls inside the coming GNC period: the engines are cut there.
@@ -1917,30 +2242,24 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       // time that change needs at the present thrust acceleration. Between solves the thrust holds
       // that direction and the engines cut at the planned time (a second of this burn moves the
       // landing point by kilometres).
+      // (The first solve of the burn at once, the later ones at the end of the GNC pass: PredictRequest.)
       if (t - last_predict_t[ui] >= 1.0 - 1e-9) {
+        const bool first = last_predict_t[ui] < -1e8;
         last_predict_t[ui] = t;
-        Vec3 impact, impact_e, impact_n;
-        double tof = 0, tof_e = 0, tof_n = 0;
-        const Vec3 east_h = unit_or(horizontal(east_E), east_E), north_h = unit_or(horizontal(north_E), north_E);
-        const bool ok = predict_impact(i, PointState{p, v, mass_kg}, true, impact, tof, m.target.alt_m + h_td, true) &&
-                        predict_impact(i, PointState{p, v + east_h, mass_kg}, true, impact_e, tof_e, m.target.alt_m + h_td, true) &&
-                        predict_impact(i, PointState{p, v + north_h, mass_kg}, true, impact_n, tof_n, m.target.alt_m + h_td, true);
-        if (ok) {
-          predicted_impact_E[ui] = impact;
-          const Vec3 miss_E = horizontal(p_target_E - impact);
-          const Vec3 de = horizontal(impact_e - impact), dn = horizontal(impact_n - impact);
-          Eigen::Matrix2d J;
-          J << de.dot(east_h), dn.dot(east_h), de.dot(north_h), dn.dot(north_h);
-          const Eigen::Vector2d b(miss_E.dot(east_h), miss_E.dot(north_h));
-          if (std::fabs(J.determinant()) > 1e-6) {
-            const Eigen::Vector2d dv = J.inverse() * b;  // [m/s] east, north
-            const Vec3 dv_E = dv.x() * east_h + dv.y() * north_h;
-            double thrust = 0;
-            for (int e : m.boostback.engines) thrust += engines->full_thrust_n(e, i, pres_pa) * m.boostback.throttle;
-            boostback_dir_E[ui] = unit_or(dv_E, boostback_dir_E[ui]);
-            boostback_cut_t[ui] = t + dv_E.norm() / std::max(thrust / mass_kg, 1.0);
-          }
-        }
+        PredictRequest r = request(PredictUse::boostback, true, true, m.target.alt_m + h_td, -1.0);
+        r.a = unit_or(horizontal(east_E), east_E);
+        r.b = unit_or(horizontal(north_E), north_E);
+        r.c = up_E;
+        double thrust = 0;
+        for (int e : m.boostback.engines) thrust += engines->full_thrust_n(e, i, pres_pa) * m.boostback.throttle;
+        r.x = std::max(thrust / mass_kg, 1.0);
+        const std::size_t k = predictions.size();
+        predictions.push_back(r);  // nominal, then +1 m/s east and north
+        r.s0.v_E_mps = v + r.a;
+        predictions.push_back(r);
+        r.s0.v_E_mps = v + r.b;
+        predictions.push_back(r);
+        if (first) flush_predictions(k);
       }
       const Vec3 miss = horizontal(p_target_E - predicted_impact_E[ui]);
       const double miss_m = miss.norm();
@@ -2036,19 +2355,9 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       // for a zero terminal miss with free terminal velocity; Zarchan, Tactical and Strategic
       // Missile Guidance, 6th ed., ch. 8), re-predicted every descent.predict_period_s. The terminal
       // horizontal velocity is left free: the gravity-turn burn nulls it with the vertical.
-      if (t - last_predict_t[ui] >= m.descent.predict_period_s - 1e-9) {
-        last_predict_t[ui] = t;
-        Vec3 r_f;
-        double tof;
-        if (predict_impact(i, PointState{p, v, mass_kg}, false, r_f, tof, m.target.alt_m + h_td, true)) {
-          predicted_impact_E[ui] = r_f;
-          predicted_tof_s[ui] = tof;
-        } else {
-          predicted_tof_s[ui] = kNaN;
-        }
-      }
+      update_prediction(false, m.descent.predict_period_s - 1e-9);
       if (!std::isnan(predicted_tof_s[ui])) {
-        const double t_go = std::max(predicted_tof_s[ui] - (t - last_predict_t[ui]), m.descent.min_tgo_s);
+        const double t_go = std::max(predicted_tof_s[ui] - (t - prediction_t[ui]), m.descent.min_tgo_s);
         const Vec3 zem = horizontal(p_descent_aim_E[ui] - predicted_impact_E[ui]);
         a_cmd_E = m.descent.zem_gain * zem / (t_go * t_go);
       }
@@ -2186,10 +2495,7 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       if (gravity_turn) {
         if (t - last_predict_t[ui] >= 0.5 - 1e-9) {
           last_predict_t[ui] = t;
-          Vec3 r_f;
-          double tof;
-          if (predict_impact(i, PointState{p, v, mass_kg}, false, r_f, tof, m.target.alt_m + h_td, true, cmd.throttle))
-            predicted_impact_E[ui] = r_f;
+          predictions.push_back(request(PredictUse::store_point, false, true, m.target.alt_m + h_td, cmd.throttle));
         }
         const Vec3 miss = horizontal(p_target_E - predicted_impact_E[ui]);
         const double range = std::max(horizontal(predicted_impact_E[ui] - p).norm(), 200.0);
@@ -2439,6 +2745,30 @@ bool MissionBatch::predict_landing_point(int lane, const Vec3& p_E_m, const Vec3
   TOUCHDOWN_CHECK(lane >= 0 && lane < impl_->n, lane, impl_->n);
   return impl_->predict_impact(lane, PointState{p_E_m, v_E_mps, mass_kg}, with_entry_burn, point_E_m, tof_s,
                                stop_alt_m, true);
+}
+
+std::vector<MissionBatch::LandingPointResult> MissionBatch::predict_landing_points(
+    const std::vector<LandingPointQuery>& queries) const {
+  std::vector<Impl::PredictRequest> req(queries.size());
+  for (std::size_t k = 0; k < queries.size(); ++k) {
+    const LandingPointQuery& q = queries[k];
+    TOUCHDOWN_CHECK(q.lane >= 0 && q.lane < impl_->n, q.lane, impl_->n);
+    req[k].lane = q.lane;
+    req[k].s0 = PointState{q.p_E_m, q.v_E_mps, q.mass_kg};
+    req[k].with_entry_burn = q.with_entry_burn;
+    req[k].with_landing_burn = true;
+    req[k].stop_alt_m = q.stop_alt_m;
+  }
+  impl_->predict_impacts(req.data(), req.size());
+  std::vector<LandingPointResult> out(queries.size());
+  for (std::size_t k = 0; k < req.size(); ++k) {
+    out[k].ok = req[k].ok;
+    if (req[k].ok) {
+      out[k].point_E_m = req[k].impact_E;
+      out[k].tof_s = req[k].tof_s;
+    }
+  }
+  return out;
 }
 
 void MissionBatch::run() {

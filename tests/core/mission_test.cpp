@@ -293,6 +293,81 @@ TEST(Mission, TheImpactPredictorsCoarseStepsStayCloseToAFineReference) {
   }
 }
 
+TEST(Mission, PredictionsFlownTogetherGiveEachTheResultItGivesAlone) {
+  // The GNC flies the landing-point predictions its lanes ask for in a step together, one
+  // environment evaluation per waiting point in vectorised loops over the predictions (session
+  // 21). Each prediction must still give what it gives alone, bit for bit, whatever flies with it
+  // and in whatever order: predictions with and without the entry burn ahead from 120-70 km, a
+  // ladder of descents from 12 km (the landing burn's trigger interpolated between steps), and one
+  // that never comes down (from 1000 km at 12 km/s up, above the escape speed there: no end within
+  // the 4000 steps), on three lanes.
+  const MissionConfig m = load_mission(source("data/missions/asds.toml"));
+  const MissionBatch batch(m, {LaneInputs{}, LaneInputs{}, LaneInputs{}});
+  const EarthModel earth;
+  const Mat3 R_EN_t = R_EN(earth, m.target.lat_rad, m.target.lon_rad);
+  const double stop_alt_m = m.target.alt_m + 10.0;
+  std::vector<MissionBatch::LandingPointQuery> queries;
+  const std::pair<double, double> starts[] = {{120000.0, 900.0}, {100000.0, 1100.0}, {85000.0, 1250.0}, {70000.0, 1350.0}};
+  int lane = 0;
+  for (const auto& [height_m, sink_mps] : starts) {
+    for (const bool with_entry_burn : {true, false}) {
+      MissionBatch::LandingPointQuery q;
+      q.lane = lane++ % 3;
+      q.p_E_m = ecef_from_geodetic(earth, {m.target.lat_rad, m.target.lon_rad - 0.02, m.target.alt_m + height_m});
+      q.v_E_mps = R_EN_t * Vec3(0.0, 1100.0, sink_mps);  // NED
+      q.mass_kg = 65000.0;
+      q.stop_alt_m = stop_alt_m;
+      q.with_entry_burn = with_entry_burn;
+      queries.push_back(q);
+    }
+  }
+  const Vec3 v_descent = R_EN_t * Vec3(0.0, 25.0, 300.0);
+  const Vec3 p_descent = ecef_from_geodetic(earth, {m.target.lat_rad, m.target.lon_rad, m.target.alt_m + 12000.0});
+  for (int k = 0; k < 13; ++k) {
+    MissionBatch::LandingPointQuery q;
+    q.lane = lane++ % 3;
+    q.p_E_m = p_descent + (0.3 * k) * v_descent;
+    q.v_E_mps = v_descent;
+    q.mass_kg = 30000.0;
+    q.stop_alt_m = stop_alt_m;
+    queries.push_back(q);
+  }
+  MissionBatch::LandingPointQuery escape;
+  escape.lane = 1;
+  escape.p_E_m = ecef_from_geodetic(earth, {m.target.lat_rad, m.target.lon_rad, 1.0e6});
+  escape.v_E_mps = R_EN_t * Vec3(0.0, 0.0, -12000.0);  // up (10.4 km/s escapes from there)
+  escape.mass_kg = 30000.0;
+  escape.stop_alt_m = stop_alt_m;
+  queries.insert(queries.begin() + 5, escape);
+  ASSERT_GT(queries.size(), 16u);  // more than two vectors of 8
+
+  std::vector<MissionBatch::LandingPointQuery> reversed(queries.rbegin(), queries.rend());
+  const std::vector<MissionBatch::LandingPointResult> together = batch.predict_landing_points(queries);
+  const std::vector<MissionBatch::LandingPointResult> backwards = batch.predict_landing_points(reversed);
+  ASSERT_EQ(together.size(), queries.size());
+  int landed = 0;
+  for (std::size_t k = 0; k < queries.size(); ++k) {
+    const MissionBatch::LandingPointQuery& q = queries[k];
+    Vec3 alone = Vec3::Zero();
+    double tof_alone = 0;
+    const bool ok = batch.predict_landing_point(q.lane, q.p_E_m, q.v_E_mps, q.mass_kg, q.stop_alt_m, alone, tof_alone,
+                                                q.with_entry_burn);
+    EXPECT_EQ(together[k].ok, ok) << k;
+    const MissionBatch::LandingPointResult& b = backwards[queries.size() - 1 - k];
+    EXPECT_EQ(b.ok, ok) << k;
+    if (!ok) continue;
+    ++landed;
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_EQ(together[k].point_E_m[c], alone[c]) << k;  // exactly
+      EXPECT_EQ(b.point_E_m[c], alone[c]) << k;
+    }
+    EXPECT_EQ(together[k].tof_s, tof_alone) << k;
+    EXPECT_EQ(b.tof_s, tof_alone) << k;
+  }
+  EXPECT_EQ(landed, static_cast<int>(queries.size()) - 1);  // all but the escape
+  EXPECT_FALSE(together[5].ok);
+}
+
 TEST(Mission, TheHoldableConesTableIsTheBodyMomentModel) {
   // The cone bisects over whole degrees with a table of the body's coefficients on the aero
   // table's Mach breakpoints (linear interpolation in Mach between them is the table's own):

@@ -144,6 +144,11 @@ class MissionBatch {
   /// GNSS fixes lane `lane`'s filter has processed so far (applied or gated; none with perfect
   /// navigation), for tests and diagnostics.
   std::uint64_t gnss_fixes_processed(int lane) const;
+  /// [N m] The holdable cone's model of the body's aerodynamic moment about the CG `cg_B_m`
+  /// (magnitude): the vehicle table at 180 deg - `deg` (whole degrees in [0, 30]) total angle of
+  /// attack, Mach `mach`, dynamic pressure `qbar_pa`, from a table of the coefficients at whole
+  /// degrees on the aero table's Mach breakpoints (body_aero_moment_B_nm to rounding). For tests.
+  double cone_moment_nm(int deg, double mach, double qbar_pa, const Vec3& cg_B_m) const;
   /// The GNC's landing-point prediction for lane `lane` from the point-mass state (ECEF position
   /// p_E_m [m], velocity v_E_mps [m/s], mass [kg]) with the lane's current estimates (drag scale,
   /// wind forecast, landing engine): the coast and drag, the landing burn lit when stopping at the
@@ -152,13 +157,24 @@ class MissionBatch {
   /// aims with it; with `with_entry_burn`, the planned entry burn as well where it lies ahead (as
   /// the entry burn steers with it). Returns false if it finds no end within its 4000 steps. For
   /// tests and diagnostics; it changes nothing.
-  /// [N m] The holdable cone's model of the body's aerodynamic moment about the CG `cg_B_m`
-  /// (magnitude): the vehicle table at 180 deg - `deg` (whole degrees in [0, 30]) total angle of
-  /// attack, Mach `mach`, dynamic pressure `qbar_pa`, from a table of the coefficients at whole
-  /// degrees on the aero table's Mach breakpoints (body_aero_moment_B_nm to rounding). For tests.
-  double cone_moment_nm(int deg, double mach, double qbar_pa, const Vec3& cg_B_m) const;
   bool predict_landing_point(int lane, const Vec3& p_E_m, const Vec3& v_E_mps, double mass_kg, double stop_alt_m,
                              Vec3& point_E_m, double& tof_s, bool with_entry_burn = false) const;
+  /// One query of predict_landing_points: its arguments as predict_landing_point's.
+  struct LandingPointQuery {
+    int lane = 0;
+    Vec3 p_E_m = Vec3::Zero(), v_E_mps = Vec3::Zero();
+    double mass_kg = 0, stop_alt_m = 0;
+    bool with_entry_burn = false;
+  };
+  struct LandingPointResult {
+    bool ok = false;  ///< predict_landing_point's return value
+    Vec3 point_E_m = Vec3::Zero();
+    double tof_s = 0;
+  };
+  /// predict_landing_point for many queries, flown together as the GNC flies the predictions
+  /// its lanes ask for in one step (vectorised over the queries); each result is the one its query
+  /// gives alone, bit for bit. For tests and diagnostics; it changes nothing.
+  std::vector<LandingPointResult> predict_landing_points(const std::vector<LandingPointQuery>& queries) const;
 
  private:
   struct Impl;
