@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <sstream>
 
@@ -56,11 +57,16 @@ void WindProfile::validate(const std::string& where) const {
 Eigen::Vector3d WindProfile::at(double altitude) const {
   TOUCHDOWN_CHECK(!altitude_m.empty() && altitude_m.size() == v_wind_N_mps.size(), altitude_m.size(),
                   v_wind_N_mps.size());
+  if (std::isnan(altitude)) return Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   if (altitude_m.size() == 1 || altitude <= altitude_m.front()) return v_wind_N_mps.front();
   if (altitude >= altitude_m.back()) return v_wind_N_mps.back();
-  // First point strictly above `altitude`; it exists and is not the first point here.
-  const auto upper = std::upper_bound(altitude_m.begin(), altitude_m.end(), altitude);
-  const std::size_t i = static_cast<std::size_t>(upper - altitude_m.begin());
+  // First point strictly above `altitude` (it exists and is not the first point here): its index is
+  // the number of points at or below `altitude` (the altitudes ascend), std::upper_bound's answer,
+  // counted without branches. The campaign's profiles have a dozen points, where the binary
+  // search's unpredictable branches cost more than the count (this lookup runs per lane at every
+  // derivative evaluation and every point of the impact predictor).
+  std::size_t i = 0;
+  for (const double z : altitude_m) i += z <= altitude ? 1 : 0;
   const double f = (altitude - altitude_m[i - 1]) / (altitude_m[i] - altitude_m[i - 1]);
   return v_wind_N_mps[i - 1] + f * (v_wind_N_mps[i] - v_wind_N_mps[i - 1]);
 }

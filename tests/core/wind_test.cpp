@@ -63,6 +63,27 @@ TEST(WindProfile, HoldsEndValuesBeyondTheEnds) {
   EXPECT_EQ(p.at(1.0e6), p.v_wind_N_mps.back());
 }
 
+TEST(WindProfile, FindsTheSegmentOfEveryAltitudeOfADozenPointProfile) {
+  // The segment is found by counting the points at or below the altitude (session 21; a binary
+  // search before): on a 12-point profile, at every point, just above and below each, and midway,
+  // the value is the segment's linear interpolation; a NaN altitude gives NaN.
+  WindProfile p;
+  for (int k = 0; k < 12; ++k) {
+    p.altitude_m.push_back(k == 0 ? 0.0 : 10.0 * std::pow(2.3, k));
+    p.v_wind_N_mps.emplace_back(3.0 * k, -1.0 * k * k, 0.5);
+  }
+  for (std::size_t k = 0; k + 1 < p.altitude_m.size(); ++k) {
+    const double z0 = p.altitude_m[k], z1 = p.altitude_m[k + 1];
+    for (const double f : {0.0, 1e-9, 0.5, 1.0 - 1e-9}) {
+      const double z = z0 + f * (z1 - z0);
+      const Eigen::Vector3d expected = p.v_wind_N_mps[k] + (z - z0) / (z1 - z0) * (p.v_wind_N_mps[k + 1] - p.v_wind_N_mps[k]);
+      EXPECT_TRUE(p.at(z).isApprox(expected, 1e-12)) << k << " " << f;
+    }
+  }
+  EXPECT_EQ(p.at(p.altitude_m.back()), p.v_wind_N_mps.back());
+  EXPECT_TRUE(p.at(std::numeric_limits<double>::quiet_NaN()).array().isNaN().all());
+}
+
 TEST(WindProfile, RejectsSizeMismatchNamingWhere) {
   WindProfile p = three_point_profile();
   p.v_wind_N_mps.pop_back();
