@@ -71,6 +71,17 @@ void RunNormalSource::standard_normal_triads(std::uint64_t lane, int n_triads, c
   standard_normal_quantiles(u, out, 3 * n_triads);
 }
 
+bool RunNormalSource::uniform_triads(std::uint64_t /*lane*/, int n_triads, const std::uint64_t* streams,
+                                     const std::uint64_t* counter0, double* u) const {
+  for (int j = 0; j < n_triads; ++j)
+    if (counter0[j] % 3 != 0) return false;
+  for (int j = 0; j < n_triads; ++j) {
+    const std::array<std::uint64_t, 4> w = block(streams[j], counter0[j] / 3);
+    for (int a = 0; a < 3; ++a) u[3 * j + a] = u01_open_53(w[static_cast<std::size_t>(a)]);
+  }
+  return true;
+}
+
 double RunNormalSource::standard_normal(std::uint64_t /*lane*/, std::uint64_t stream, std::uint64_t counter) const {
   const std::uint64_t i_block = counter / 3;
   BlockMemo& m = t_memo[stream % kSlots];

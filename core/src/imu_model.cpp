@@ -211,12 +211,24 @@ void ImuModel::advance_held_gm(std::uint64_t sample) {
   }
 }
 
-void ImuModel::add_white(ImuSample& s, int n_samples) const {
+bool ImuModel::next_white_uniforms(double* u6) const {
+  if (gm_every_ <= 1) return false;  // GM driven every sample: four triads per sample, drawn by measure()
   const std::uint64_t c_white = 3 * k_;
   const std::uint64_t streams[2] = {stream_base_ + 0, stream_base_ + 1};
   const std::uint64_t counters[2] = {c_white, c_white};
+  return noise_->uniform_triads(lane_, 2, streams, counters, u6);
+}
+
+void ImuModel::add_white(ImuSample& s, int n_samples, const double* white6) const {
   double n6[6];
-  noise_->standard_normal_triads(lane_, 2, streams, counters, n6);
+  if (white6 != nullptr) {
+    for (int i = 0; i < 6; ++i) n6[i] = white6[i];
+  } else {
+    const std::uint64_t c_white = 3 * k_;
+    const std::uint64_t streams[2] = {stream_base_ + 0, stream_base_ + 1};
+    const std::uint64_t counters[2] = {c_white, c_white};
+    noise_->standard_normal_triads(lane_, 2, streams, counters, n6);
+  }
   const double white_scale = n_samples == 1 ? 1.0 : 1.0 / std::sqrt(static_cast<double>(n_samples));
   for (int i = 0; i < 3; ++i) {
     s.w_IB_B_radps(i) += white_scale * gyro_white_radps_ * n6[i];
@@ -225,6 +237,10 @@ void ImuModel::add_white(ImuSample& s, int n_samples) const {
 }
 
 ImuSample ImuModel::measure(double t_s, const Vec3& f_B_mps2, const Vec3& w_IB_B_radps) {
+  return measure_impl(t_s, f_B_mps2, w_IB_B_radps, nullptr);
+}
+
+ImuSample ImuModel::measure_impl(double t_s, const Vec3& f_B_mps2, const Vec3& w_IB_B_radps, const double* white6) {
   ImuSample s;
   s.t_s = t_s;
   s.f_B_mps2 = f_B_mps2 + errors_.accel_scale_misalignment * f_B_mps2 + errors_.accel_bias_turn_on_mps2 +
@@ -232,7 +248,7 @@ ImuSample ImuModel::measure(double t_s, const Vec3& f_B_mps2, const Vec3& w_IB_B
   s.w_IB_B_radps = w_IB_B_radps + errors_.gyro_scale_misalignment * w_IB_B_radps + errors_.gyro_bias_turn_on_radps +
                    gyro_bias_gm_radps_;
   if (gm_every_ > 1) {  // held GM biases: white noise only, then the update due at the next sample
-    add_white(s, 1);
+    add_white(s, 1, white6);
     ++k_;
     advance_held_gm(k_);
     return s;
@@ -259,8 +275,14 @@ ImuSample ImuModel::measure(double t_s, const Vec3& f_B_mps2, const Vec3& w_IB_B
 }
 
 ImuSample ImuModel::measure_mean(double t_s, int n_samples, const Vec3& f_B_mps2, const Vec3& w_mean_IB_B_radps) {
+  return measure_mean(t_s, n_samples, f_B_mps2, w_mean_IB_B_radps, nullptr);
+}
+
+ImuSample ImuModel::measure_mean(double t_s, int n_samples, const Vec3& f_B_mps2, const Vec3& w_mean_IB_B_radps,
+                                 const double* white6) {
   TOUCHDOWN_CHECK(n_samples >= 1, n_samples);
-  if (n_samples == 1) return measure(t_s, f_B_mps2, w_mean_IB_B_radps);
+  TOUCHDOWN_CHECK(white6 == nullptr || gm_every_ > 1, gm_every_);  // given normals: held GM biases only
+  if (n_samples == 1) return measure_impl(t_s, f_B_mps2, w_mean_IB_B_radps, white6);
   const double n = static_cast<double>(n_samples);
   if (gm_every_ > 1) {
     // Held GM biases: each held value weighted by its samples in [k, k + n), the updates applied
@@ -280,7 +302,7 @@ ImuSample ImuModel::measure_mean(double t_s, int n_samples, const Vec3& f_B_mps2
     s.f_B_mps2 = f_B_mps2 + errors_.accel_scale_misalignment * f_B_mps2 + errors_.accel_bias_turn_on_mps2 + sum_a / n;
     s.w_IB_B_radps = w_mean_IB_B_radps + errors_.gyro_scale_misalignment * w_mean_IB_B_radps +
                      errors_.gyro_bias_turn_on_radps + sum_g / n;
-    add_white(s, n_samples);
+    add_white(s, n_samples, white6);
     k_ = end;
     return s;
   }

@@ -15,6 +15,7 @@
 #include "core/landing_legs.h"
 #include "core/mass_model.h"
 #include "core/nav_filter.h"
+#include "core/normal_quantile.h"
 #include "core/propulsion.h"
 #include "core/rcs.h"
 #include "core/rigid_body.h"
@@ -192,6 +193,10 @@ struct MissionBatch::Impl {
   double gimbal_sin_max = 0.0;              ///< sin of the engines' gimbal limit
   std::vector<double> engine_roll_arm_m;    ///< [m] distance of each gimbal point from the body x axis
   std::vector<ImuSample> nav_samples;
+  /// The IMUs' white-noise uniforms and normals of this step, 6 per lane (sense_and_navigate), and
+  /// whether the lane's IMU gave them (ImuModel::next_white_uniforms).
+  std::vector<double> imu_white_u, imu_white_z;
+  std::vector<std::uint8_t> imu_white_given;
   std::vector<std::uint8_t> nav_active;
   std::vector<std::array<GnssFix, kGnssMaxPendingFixes>> nav_fixes;
   std::vector<int> nav_fix_count;
@@ -590,6 +595,9 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   imu.resize(unp);
   gnss.resize(unp);
   nav_samples.assign(unp, ImuSample{});
+  imu_white_u.assign(6 * unp, 0.5);
+  imu_white_z.assign(6 * unp, 0.0);
+  imu_white_given.assign(unp, 0);
   nav_active.assign(unp, 0);
   nav_fixes.resize(unp);
   nav_fix_count.assign(unp, 0);
@@ -778,6 +786,22 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
   // GNSS fixes each lane's receiver delivered, in their order: a lane's sequence is the one a
   // filter of its own would see).
   const bool perfect = m.navigation.mode == NavMode::perfect;
+  if (!perfect) {
+    // The IMUs' white noise, 6 normals per lane and step: the uniforms lane by lane, their inverse
+    // CDFs for all lanes in whole batches (the values each IMU draws itself: the batch function
+    // gives the scalar function's bits). One lane at a time, the batches held 6 of their 16 slots.
+    for (int i = 0; i < n; ++i) {
+      const std::size_t ui = static_cast<std::size_t>(i);
+      double* u = imu_white_u.data() + 6 * ui;
+      imu_white_given[ui] = phase[ui] != MissionPhase::finished && imu[ui]->next_white_uniforms(u) ? 1 : 0;
+      if (!imu_white_given[ui])
+        for (int k = 0; k < 6; ++k) u[k] = 0.5;
+    }
+    const int total = 6 * n;
+    for (int off = 0; off < total; off += kMaxQuantileBatch)
+      standard_normal_quantiles(imu_white_u.data() + off, imu_white_z.data() + off,
+                                std::min(kMaxQuantileBatch, total - off));
+  }
   for (int i = 0; i < n; ++i) {
     const std::size_t ui = static_cast<std::size_t>(i);
     nav_active[ui] = 0;
@@ -822,7 +846,8 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
     // run 41, session 6).
     Vec3& w0 = imu_prev_w_B[ui];
     if (!w0.allFinite()) w0 = w;
-    const ImuSample sample = imu[ui]->measure_mean(t - h, substeps, f_B, (w0 + 0.5 * (w - w0)).eval());
+    const ImuSample sample = imu[ui]->measure_mean(t - h, substeps, f_B, (w0 + 0.5 * (w - w0)).eval(),
+                                                   imu_white_given[ui] ? imu_white_z.data() + 6 * ui : nullptr);
     w0 = w;
     nav_samples[ui] = sample;
   }

@@ -140,4 +140,50 @@ TEST(RunNormalSource, DrivesTheImuModelReproducibly) {
   }
 }
 
+TEST(RunNormalSource, ImuWhiteNoiseFromGivenNormalsIsTheNoiseTheImuDraws) {
+  // The mission takes the inverse CDFs of all lanes' IMU white noise in one batch (session 21):
+  // next_white_uniforms() gives the uniforms of the next sample's two white triads, and
+  // measure_mean() with their standard_normal_quantile gives exactly the sample and leaves exactly
+  // the state of a measure_mean() that draws them itself: here over 60 steps of 1 to 12 samples
+  // (held GM biases updated every 100 samples: the steps straddle updates), bit for bit. With the
+  // GM driven every sample the IMU gives no uniforms (its samples draw four triads), and a source
+  // that does not give uniforms (HashNormalSource: Box-Muller) gives none either.
+  using touchdown::core::ImuConfig;
+  using touchdown::core::ImuModel;
+  using touchdown::core::ImuSample;
+  using touchdown::core::Vec3;
+  ImuConfig config = ImuConfig::navigation_grade();
+  config.bias_gm_update_s = 1.0;
+  touchdown::core::validate_imu_config(config, "test");
+  const RunNormalSource noise(2026, 12);
+  const auto errors = touchdown::core::sample_imu_errors(config, noise, 12, 100);
+  ImuModel drawn(config, errors, noise, 12, 100, 0.01), given(config, errors, noise, 12, 100, 0.01);
+  double t = 0.0;
+  for (int k = 0; k < 60; ++k) {
+    const int n = 1 + (k * 7) % 12;
+    const Vec3 f(0.2 * k, 9.8, -0.1), w(0.01 * k, -0.02, 0.003);
+    double u[6], z[6];
+    ASSERT_TRUE(given.next_white_uniforms(u)) << k;
+    touchdown::core::standard_normal_quantiles(u, z, 6);
+    const ImuSample a = drawn.measure_mean(t, n, f, w);
+    const ImuSample b = given.measure_mean(t, n, f, w, z);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_EQ(a.f_B_mps2(i), b.f_B_mps2(i)) << k;
+      EXPECT_EQ(a.w_IB_B_radps(i), b.w_IB_B_radps(i)) << k;
+    }
+    EXPECT_EQ(drawn.gyro_bias_gm_radps(), given.gyro_bias_gm_radps()) << k;
+    t += 0.01 * n;
+  }
+  double u[6];
+  ASSERT_TRUE(given.next_white_uniforms(u));
+  ImuConfig every_sample = config;
+  every_sample.bias_gm_update_s = 0.0;
+  touchdown::core::validate_imu_config(every_sample, "test");
+  const ImuModel per_sample(every_sample, errors, noise, 12, 100, 0.01);
+  EXPECT_FALSE(per_sample.next_white_uniforms(u));
+  const touchdown::core::HashNormalSource hash(3);
+  const ImuModel hashed(config, errors, hash, 12, 100, 0.01);
+  EXPECT_FALSE(hashed.next_white_uniforms(u));
+}
+
 }  // namespace

@@ -21,6 +21,8 @@
 #include <cstdint>
 #include <string_view>
 
+#include "core/normal_quantile.h"
+
 namespace touchdown::campaigns {
 
 /// Identifies one independent random stream within a run (FNV-1a 64 hash of a name).
@@ -54,22 +56,12 @@ constexpr double u01_open_53(std::uint64_t word) {
   return k == 0 ? 0.5 * kTwoPowMinus53 : static_cast<double>(k) * kTwoPowMinus53;
 }
 
-/// Inverse of the standard normal CDF, Phi^-1(p) for p in (0, 1): Wichura's algorithm AS 241
-/// PPND16 (Applied Statistics 37(3), 1988, pp. 477-484), relative accuracy about 1e-16. Uses only
-/// +, -, *, /, log and sqrt, so results are identical on every IEEE-754 platform with the same
-/// libm log. Returns -inf for p = 0, +inf for p = 1, NaN for p outside [0, 1] or NaN.
-double standard_normal_quantile(double p);
-
-/// z[i] = standard_normal_quantile(p[i]) for i < n, bit for bit, for arrays: the central branch
-/// (|p - 0.5| <= 0.425, 85 % of draws) for all elements in one vectorised loop (the same fused
-/// multiply-adds and division as the scalar function), then the scalar function for the others.
-/// n <= kMaxQuantileBatch.
-inline constexpr int kMaxQuantileBatch = 16;
-void standard_normal_quantiles(const double* p, double* z, int n);
-
-/// Standard normal CDF Phi(x) = erfc(-x / sqrt(2)) / 2 (std::erfc; accurate in both tails
-/// because erfc keeps relative precision for small results).
-double standard_normal_cdf(double x);
+// standard_normal_quantile, standard_normal_quantiles, kMaxQuantileBatch and standard_normal_cdf
+// live in core/normal_quantile.h (the sensor models' batched draws use them too).
+using core::kMaxQuantileBatch;
+using core::standard_normal_cdf;
+using core::standard_normal_quantile;
+using core::standard_normal_quantiles;
 
 /// The random numbers of one stream of one run: every member function is a pure function of
 /// (master seed, run index, stream, counter). Cheap to construct (three words); copy freely.

@@ -45,6 +45,11 @@ class RunNormalSource final : public core::NormalSource {
   /// vectorised batch (standard_normal_quantiles); the same values as standard_normals().
   void standard_normal_triads(std::uint64_t lane, int n_triads, const std::uint64_t* streams,
                               const std::uint64_t* counter0, double* out) const override;
+  /// The uniforms u01_open_53(word) behind standard_normal_triads() (whose normals are their
+  /// standard_normal_quantile): true for block-aligned triads (counter0 a multiple of 3, as the
+  /// sensor models draw them), false otherwise.
+  bool uniform_triads(std::uint64_t lane, int n_triads, const std::uint64_t* streams, const std::uint64_t* counter0,
+                      double* u) const override;
 
   std::uint64_t master_seed() const { return master_seed_; }
   std::uint64_t i_run() const { return i_run_; }

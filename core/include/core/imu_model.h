@@ -64,6 +64,14 @@ class NormalSource {
                                       const std::uint64_t* counter0, double* out) const {
     for (int j = 0; j < n_triads; ++j) standard_normals(lane, streams[j], counter0[j], 3, out + 3 * j);
   }
+  /// For sources whose normals are standard_normal_quantile(u) of a uniform u (core/normal_quantile.h):
+  /// writes the uniforms behind standard_normal_triads() with the same arguments to u[0 .. 3
+  /// n_triads - 1] and returns true, so that a caller can take the inverse CDFs of many lanes' draws
+  /// in one vectorised batch (the same values). The default returns false (the caller then draws).
+  virtual bool uniform_triads(std::uint64_t /*lane*/, int /*n_triads*/, const std::uint64_t* /*streams*/,
+                              const std::uint64_t* /*counter0*/, double* /*u*/) const {
+    return false;
+  }
 };
 
 /// Simple deterministic NormalSource for tests and single flights: SplitMix64 finaliser (Steele, Lea &
@@ -205,6 +213,15 @@ class ImuModel {
   /// weighted by its samples), the update that takes effect at sample j K (j >= 1) draws GM counters
   /// 3 j, whichever call's interval contains it. Precondition (TOUCHDOWN_CHECK): n_samples >= 1.
   ImuSample measure_mean(double t_s, int n_samples, const Vec3& f_B_mps2, const Vec3& w_mean_IB_B_radps);
+  /// The uniforms behind the white noise the next measure_mean() draws (two triads: gyro, accel),
+  /// for a caller that takes many lanes' inverse CDFs in one batch: true with u[0..5] written when
+  /// the GM biases are held (ImuConfig::bias_gm_update_s > 0: the white triads are the sample's only
+  /// per-sample draws) and the noise source gives uniforms (NormalSource::uniform_triads).
+  bool next_white_uniforms(double* u6) const;
+  /// measure_mean() with the white-noise normals given: white6 = standard_normal_quantile of
+  /// next_white_uniforms()'s u6 (the values measure_mean() would draw itself); null: it draws.
+  ImuSample measure_mean(double t_s, int n_samples, const Vec3& f_B_mps2, const Vec3& w_mean_IB_B_radps,
+                         const double* white6);
 
   /// [rad/s] true total gyro bias (turn-on + GM) that the next measure() call applies.
   Vec3 gyro_bias_radps() const { return errors_.gyro_bias_turn_on_radps + gyro_bias_gm_radps_; }
@@ -240,7 +257,10 @@ class ImuModel {
   /// gm_every_ > 1: applies the held updates due up to sample `sample` (its bias is then the held one).
   void advance_held_gm(std::uint64_t sample);
   /// gm_every_ > 1: the white noise of a mean over n samples from k_ (n = 1: one sample) added to `s`.
-  void add_white(ImuSample& s, int n_samples) const;
+  /// measure() with the white normals given (white6, held GM biases) or drawn (null).
+  ImuSample measure_impl(double t_s, const Vec3& f_B_mps2, const Vec3& w_IB_B_radps, const double* white6);
+  /// Adds the white noise of n_samples averaged samples; white6: its normals given (null: drawn).
+  void add_white(ImuSample& s, int n_samples, const double* white6 = nullptr) const;
 };
 
 }  // namespace touchdown::core
