@@ -49,13 +49,18 @@ if(TOUCHDOWN_SANITIZE)
   target_link_options(touchdown_options INTERFACE -fsanitize=address,undefined)
 endif()
 
-# Version and git revision, written into every output file.
-execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-  OUTPUT_VARIABLE TOUCHDOWN_GIT_SHA OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT TOUCHDOWN_GIT_SHA)
-  set(TOUCHDOWN_GIT_SHA "unknown")
-endif()
-configure_file(common/include/common/version.h.in ${CMAKE_BINARY_DIR}/generated/common/version.h @ONLY)
+# Version (configure time) and git revision (every build: cmake/git_sha.cmake, so that an
+# incremental build never names the commit it was configured at), written into every output file.
+configure_file(common/include/common/project_version.h.in ${CMAKE_BINARY_DIR}/generated/common/project_version.h @ONLY)
+# Build trees configured before session 21 have a generated common/version.h that would shadow
+# the source tree's (and keep its objects "up to date" with the old revision): remove it.
+file(REMOVE ${CMAKE_BINARY_DIR}/generated/common/version.h)
+set(TOUCHDOWN_GIT_SHA_SOURCE ${CMAKE_BINARY_DIR}/generated/common/git_sha.cpp)
+add_custom_target(touchdown_git_sha
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${TOUCHDOWN_GIT_SHA_SOURCE} -P ${CMAKE_SOURCE_DIR}/cmake/git_sha.cmake
+  BYPRODUCTS ${TOUCHDOWN_GIT_SHA_SOURCE}
+  COMMENT "git revision"
+  VERBATIM)
 
 # Each source folder is one library; sources are picked up by glob so that a new component is a
 # header/source pair and a test, with no CMake edit.
