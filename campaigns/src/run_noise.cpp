@@ -55,20 +55,14 @@ void RunNormalSource::standard_normals(std::uint64_t /*lane*/, std::uint64_t str
 
 void RunNormalSource::standard_normal_triads(std::uint64_t lane, int n_triads, const std::uint64_t* streams,
                                              const std::uint64_t* counter0, double* out) const {
+  // Independent blocks back to back (their multiply chains overlap), then one quantile batch.
   constexpr int kMaxTriads = kMaxQuantileBatch / 3;
-  bool aligned = n_triads <= kMaxTriads;
-  for (int j = 0; j < n_triads && aligned; ++j) aligned = counter0[j] % 3 == 0;
-  if (!aligned) {
-    NormalSource::standard_normal_triads(lane, n_triads, streams, counter0, out);
+  double u[kMaxQuantileBatch];
+  if (n_triads <= kMaxTriads && uniform_triads(lane, n_triads, streams, counter0, u)) {
+    standard_normal_quantiles(u, out, 3 * n_triads);
     return;
   }
-  // Independent blocks back to back (their multiply chains overlap), then one quantile batch.
-  double u[kMaxQuantileBatch];
-  for (int j = 0; j < n_triads; ++j) {
-    const std::array<std::uint64_t, 4> w = block(streams[j], counter0[j] / 3);
-    for (int a = 0; a < 3; ++a) u[3 * j + a] = u01_open_53(w[static_cast<std::size_t>(a)]);
-  }
-  standard_normal_quantiles(u, out, 3 * n_triads);
+  NormalSource::standard_normal_triads(lane, n_triads, streams, counter0, out);
 }
 
 bool RunNormalSource::uniform_triads(std::uint64_t /*lane*/, int n_triads, const std::uint64_t* streams,
