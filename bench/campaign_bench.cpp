@@ -20,7 +20,9 @@
 //      which the IMU draws 6 times per lane per mission step and 6 per GM update (every second),
 //      and the GNSS 9 per epoch,
 //      one at a time, in four-triad batches and in the two-triad batches the IMU draws per step
-//      since its GM biases are held (the same values).
+//      since its GM biases are held (the same values);
+//   7. the GNC's landing-point predictions flown together, in batches of 8 and of 64, against one
+//      at a time (the same results), session 21.
 // Options: --runs N (default 512: two chunks per thread; with fewer, the two threads' last chunks
 // end unequally and item 4 measures that: 1.76x at 256 runs where 512 gave 1.84-1.91x), --alone K
 // (runs for item 3, default the runner's chunk size; flown alone they take about 55 ms each),
@@ -42,6 +44,8 @@
 
 #include "campaigns/campaign_runner.h"
 #include "campaigns/run_noise.h"
+#include "core/earth.h"
+#include "core/mission.h"
 
 namespace {
 
@@ -292,5 +296,66 @@ int main(int argc, char** argv) {
               ns_normal, ns_normal_triads, ns_normal / ns_normal_triads, ns_normal_pairs, ns_normal / ns_normal_pairs,
               sink == sink_triads && sink == sink_pairs ? "yes" : "NO", steps, draws, draws * ns_normal_pairs * 1e-6,
               sink);
+
+  // 7. The GNC's landing-point predictions flown together (MissionBatch::predict_landing_points,
+  // as the mission flies the periodic ones a GNC pass collects: docs/gnc/mission_phases.md, "When
+  // predictions are flown") against one at a time (predict_landing_point), on the default mission:
+  // 32 descents from 12 km and 32 from the coast at 70-100 km with the entry burn ahead (the
+  // entry burn's and the descent's predictions), in batches of 8 (about a GNC step's requests
+  // in a 128-lane chunk) and of all 64. Best of `repeat` x 10 passes each.
+  {
+    namespace tcore = touchdown::core;
+    const tcore::MissionBatch pred(c.mission, {c.dispersions->lane_inputs(0)});
+    const tcore::EarthModel earth;
+    const auto& tgt = c.mission.target;
+    const tcore::Mat3 R = tcore::R_EN(earth, tgt.lat_rad, tgt.lon_rad);
+    std::vector<tcore::MissionBatch::LandingPointQuery> q;
+    for (int k = 0; k < 64; ++k) {
+      tcore::MissionBatch::LandingPointQuery x;
+      const bool high = k % 2 == 1;
+      const double height = high ? 70000.0 + 1000.0 * k / 2 : 12000.0 - 50.0 * k;
+      x.p_E_m = tcore::ecef_from_geodetic(earth, {tgt.lat_rad, tgt.lon_rad - (high ? 0.02 : 0.0), tgt.alt_m + height});
+      x.v_E_mps = R * (high ? tcore::Vec3(0.0, 1100.0, 1200.0) : tcore::Vec3(0.0, 25.0 + 0.5 * k, 300.0));
+      x.mass_kg = high ? 65000.0 : 30000.0;
+      x.stop_alt_m = tgt.alt_m + 10.0;
+      x.with_entry_burn = high;
+      q.push_back(x);
+    }
+    double best_one = 1e300, best_8 = 1e300, best_64 = 1e300, sum = 0.0;
+    bool same = true;
+    for (int r = 0; r < 10 * std::max(repeat, 1); ++r) {
+      double t0 = thread_cpu_s();
+      std::vector<tcore::MissionBatch::LandingPointResult> one(q.size());
+      for (std::size_t k = 0; k < q.size(); ++k)
+        one[k].ok = pred.predict_landing_point(q[k].lane, q[k].p_E_m, q[k].v_E_mps, q[k].mass_kg, q[k].stop_alt_m,
+                                               one[k].point_E_m, one[k].tof_s, q[k].with_entry_burn);
+      best_one = std::min(best_one, thread_cpu_s() - t0);
+      t0 = thread_cpu_s();
+      std::vector<tcore::MissionBatch::LandingPointResult> eights;
+      for (std::size_t k = 0; k < q.size(); k += 8) {
+        const std::vector<tcore::MissionBatch::LandingPointQuery> part(q.begin() + static_cast<long>(k),
+                                                                        q.begin() + static_cast<long>(k + 8));
+        const auto res = pred.predict_landing_points(part);
+        eights.insert(eights.end(), res.begin(), res.end());
+      }
+      best_8 = std::min(best_8, thread_cpu_s() - t0);
+      t0 = thread_cpu_s();
+      const auto all = pred.predict_landing_points(q);
+      best_64 = std::min(best_64, thread_cpu_s() - t0);
+      for (std::size_t k = 0; k < q.size(); ++k) {
+        same = same && one[k].ok == all[k].ok && one[k].ok == eights[k].ok &&
+               std::memcmp(one[k].point_E_m.data(), all[k].point_E_m.data(), 3 * sizeof(double)) == 0 &&
+               std::memcmp(one[k].point_E_m.data(), eights[k].point_E_m.data(), 3 * sizeof(double)) == 0 &&
+               std::memcmp(&one[k].tof_s, &all[k].tof_s, sizeof(double)) == 0;
+        sum += one[k].tof_s;
+      }
+    }
+    const double per = 1e6 / static_cast<double>(q.size());
+    std::printf("7. landing-point predictions (64: 32 descents from 12 km, 32 from 70-100 km with the entry burn): "
+                "%.1f us each one at a time, %.1f us in batches of 8 (%.2fx), %.1f us all 64 together (%.2fx); same "
+                "results: %s (checksum %.3f)\n",
+                best_one * per, best_8 * per, best_one / best_8, best_64 * per, best_one / best_64, same ? "yes" : "NO",
+                sum);
+  }
   return 0;
 }
