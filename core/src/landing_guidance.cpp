@@ -4,8 +4,10 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <type_traits>
 
 #include "common/error.h"
+#include "core/simd_math.h"
 
 namespace touchdown::core::gnc {
 namespace {
@@ -25,6 +27,26 @@ constexpr double kTroposphereDensityExponent = 9.80665 * 28.9644 / (8314.32 * 0.
 
 inline bool finite(double x) { return std::isfinite(x); }
 
+// [kg/m^3] troposphere_density_kgpm3 with simd_math's exp and log (the same law; within a few ulp
+// of it), for the predictor's lane loops, which then vectorise (libm's calls would not).
+inline double troposphere_density_simd(double height_m, double density_pad_kgpm3, double temperature_pad_kelvin) {
+  const double ratio = 1.0 - kTroposphereLapse_kelvinpm * height_m / temperature_pad_kelvin;
+  return density_pad_kgpm3 * simd_math::exp(kTroposphereDensityExponent * simd_math::log(ratio));
+}
+
+// x / (e^x - 1) for x > 0, from simd_math's exp and log: Kahan's expm1 (W. Kahan; N. J. Higham,
+// Accuracy and Stability of Numerical Algorithms, 2nd ed., 2002, sec. 1.14.1): with u = exp(x)
+// rounded, expm1(x) = (u - 1) x / log(u), so x / expm1(x) = log(u) / (u - 1), and 1 where u
+// rounds to 1. u - 1 is exact near u = 1 and the ratio is a smooth function of u, so the rounding
+// of u does not carry into it: the relative error is a few ulp for every x. Above 40, x / u
+// (e^-x is below 1e-17 of 1 there; 0 once u overflows).
+inline double x_over_expm1(double x) {
+  const double u = simd_math::exp(x);
+  const double um1 = u - 1.0;
+  const double kahan = um1 != 0.0 ? simd_math::log(u) / um1 : 1.0;
+  return x > 40.0 ? x / u : kahan;
+}
+
 // Throttle that, held constant from the present state (height h_m > 0, downward speed s_mps > 0),
 // brings the downward speed to v_td at h = 0. Speed-squared form of the 1-D burn with drag: with
 // u = s^2 and x the distance flown, du/dx = -2 (A + C u), A = k T / m_bar - g, C = rho CdA q_h / (2 m_bar)
@@ -34,39 +56,42 @@ inline bool finite(double x) { return std::isfinite(x); }
 // Mass: m_bar = m - k mdot t_b c_t, the distance-weighted mean mass of a linear speed profile
 // (t_b = 2 h / (s + v_td), c_t = (s + 2 v_td) / (3 (s + v_td)): more distance is flown early, when
 // the mass is high). Density at kBurnDensityHeightFraction of the start height (drag work is
-// concentrated early in the burn). k = m_bar (A + g) / T, with m_bar depending on k: three
+// concentrated early in the burn). k = m_bar (A + g) / T, with m_bar depending on k: kIterations
 // fixed-point iterations (contraction factor mdot t_b c_t (A + g) / T ~ 0.05). Derivation and
-// accuracy: docs/gnc/landing_guidance.md section 3.
+// accuracy: docs/gnc/landing_guidance.md section 3. Plain arithmetic and simd_math calls only (no
+// branches), so that a lane loop calling it vectorises.
 constexpr double kBurnDensityHeightFraction = 0.6;
+template <int kIterations>
 inline double constant_burn_throttle(double h_m, double s_mps, double speed_ratio, double mass_kg,
                                      double thrust_n, double mdot_kgps, double v_td_mps, double g_mps2,
                                      double drag_area_m2, double rho_pad_kgpm3, double t_pad_kelvin,
-                                     double k_guess, int n_iterations, double* burn_time_s) {
-  const double h = std::max(h_m, 1e-3);
-  const double closing = std::max(s_mps + v_td_mps, kMinClosingSpeed_mps);
+                                     double k_guess, double& burn_time_s) {
+  const double h = simd_math::max_num(h_m, 1e-3);
+  const double closing = simd_math::max_num(s_mps + v_td_mps, kMinClosingSpeed_mps);
   const double u0 = s_mps * s_mps, uf = v_td_mps * v_td_mps;
   const double c_t = (s_mps + 2.0 * v_td_mps) / (3.0 * closing);
-  const double rho = troposphere_density_kgpm3(kBurnDensityHeightFraction * h, rho_pad_kgpm3, t_pad_kelvin);
+  const double rho = troposphere_density_simd(kBurnDensityHeightFraction * h, rho_pad_kgpm3, t_pad_kelvin);
   const double drag_coef = 0.5 * rho * drag_area_m2 * speed_ratio;  // [kg/m] C * m_bar
   double k = k_guess;
   double t_b = 2.0 * h / closing;  // linear speed profile, first guess
-  for (int it = 0; it < n_iterations; ++it) {
+#pragma GCC unroll 4
+  for (int it = 0; it < kIterations; ++it) {
     const double m_bar = mass_kg - k * mdot_kgps * t_b * c_t;
     const double c = drag_coef / m_bar;
-    const double x = std::max(2.0 * c * h, 1e-300);
-    const double a = (u0 - uf) / (2.0 * h) * (x / std::expm1(x)) - c * uf;
+    const double x = simd_math::max_num(2.0 * c * h, 1e-300);
+    const double a = (u0 - uf) / (2.0 * h) * x_over_expm1(x) - c * uf;
     k = m_bar * (a + g_mps2) / thrust_n;
     // Burn time of ds/dt = -(A + C s^2): t_b = (atan(s0 q) - atan(v_td q)) / (q A), q = sqrt(C/A);
     // written with atan's difference formula, which tends to (s0 - v_td)/A as C -> 0.
-    const double a_pos = std::max(a, 1e-6);
+    const double a_pos = simd_math::max_num(a, 1e-6);
     const double q = std::sqrt(c / a_pos);
     const double num = (s_mps - v_td_mps) * q;
     const double den = 1.0 + s_mps * v_td_mps * q * q;
     const double z = num / den;
-    const double atan_over_z = z > 1e-8 ? std::atan(z) / z : 1.0 - z * z / 3.0;
+    const double atan_over_z = z > 1e-8 ? simd_math::atan2(z, 1.0) / z : 1.0 - z * z / 3.0;
     t_b = (s_mps - v_td_mps) / den * atan_over_z / a_pos;
   }
-  *burn_time_s = t_b;
+  burn_time_s = t_b;
   return k;
 }
 
@@ -318,88 +343,122 @@ void predict_ignition(const IgnitionPredictorConfig& c, const IgnitionPredictorI
   const double dt = c.coast_step_s;
   const int n_steps = static_cast<int>(std::ceil(c.horizon_s / dt));
   const double half_cda = 0.5 * c.drag_area_m2;
-  for (int i = 0; i < in.n; ++i) {
-    const double pN = in.p_PBcm_G_m[0][i], pE = in.p_PBcm_G_m[1][i], pD = in.p_PBcm_G_m[2][i];
-    const double vN = in.v_EBcm_G_mps[0][i], vE = in.v_EBcm_G_mps[1][i], vD = in.v_EBcm_G_mps[2][i];
-    const double m = in.mass_kg[i];
-    const double thrust = in.thrust_max_n[i];
-    const double mdot = in.mass_flow_max_kgps[i];
-    const bool valid = finite(pN) && finite(pE) && finite(pD) && finite(vN) && finite(vE) && finite(vD) &&
-                       finite(m) && finite(thrust) && finite(mdot) && m > 0.0 && thrust > 0.0 && mdot > 0.0;
-    const double v_h2 = vN * vN + vE * vE;  // horizontal speed^2, held over the coast
-    const double h0 = -pD;
-    const double s0 = vD;
-    const bool descending = s0 > 0.0 && h0 > 0.0;
-
-    auto throttle_at = [&](double h, double s, double k_guess, int n_iterations, double* t_b) {
-      const double ratio = std::sqrt(1.0 + v_h2 / std::max(s * s, 1e-12));
-      return constant_burn_throttle(h, s, ratio, m, thrust, mdot, v_td, g, c.drag_area_m2, c.density_pad_kgpm3,
-                                    c.temperature_pad_kelvin, k_guess, n_iterations, t_b);
+  const double sin_tilt = std::sin(c.tilt_max_rad);
+  // Blocks of kB lanes, each lane loop over the whole block (a short last block is padded with
+  // copies of its first lane, whose results are dropped): every lane runs the same vector code, so
+  // a lane's result does not depend on the batch or its position in it.
+  constexpr int kB = 8;
+  for (int b = 0; b < in.n; b += kB) {
+    const int nb = std::min(kB, in.n - b);
+    alignas(64) double pN[kB], pE[kB], pD[kB], vN[kB], vE[kB], vD[kB], m[kB], thrust[kB], mdot[kB];
+    for (int l = 0; l < kB; ++l) {
+      const int i = b + (l < nb ? l : 0);
+      pN[l] = in.p_PBcm_G_m[0][i], pE[l] = in.p_PBcm_G_m[1][i], pD[l] = in.p_PBcm_G_m[2][i];
+      vN[l] = in.v_EBcm_G_mps[0][i], vE[l] = in.v_EBcm_G_mps[1][i], vD[l] = in.v_EBcm_G_mps[2][i];
+      m[l] = in.mass_kg[i], thrust[l] = in.thrust_max_n[i], mdot[l] = in.mass_flow_max_kgps[i];
+    }
+    // The throttle if lit now, and the coast's state: height, downward speed, throttle at the last
+    // point, time; whether the crossing was found (or the lane is done: crossing or pad).
+    alignas(64) double k_now[kB], tb_now[kB], v_h2[kB], h[kB], s[kB], k_prev[kB], t_ign[kB], h_ign[kB], s_ign[kB];
+    alignas(64) double found[kB], done[kB];
+    const auto throttle_at = [&](auto iterations, double hh, double ss, int l, double& t_b) {
+      const double ratio = std::sqrt(1.0 + v_h2[l] / simd_math::max_num(ss * ss, 1e-12));
+      return constant_burn_throttle<decltype(iterations)::value>(hh, ss, ratio, m[l], thrust[l], mdot[l], v_td, g,
+                                                                 c.drag_area_m2, c.density_pad_kgpm3,
+                                                                 c.temperature_pad_kelvin, c.throttle_nominal, t_b);
     };
-    double tb_now = 0.0;
-    const double k_now = throttle_at(h0, s0, c.throttle_nominal, 3, &tb_now);
-
+#pragma omp simd
+    for (int l = 0; l < kB; ++l) {
+      v_h2[l] = vN[l] * vN[l] + vE[l] * vE[l];  // horizontal speed^2, held over the coast
+      h[l] = -pD[l];
+      s[l] = vD[l];
+      double t_b = 0.0;
+      k_now[l] = throttle_at(std::integral_constant<int, 3>{}, h[l], s[l], l, t_b);
+      tb_now[l] = t_b;
+      k_prev[l] = k_now[l];
+      found[l] = k_now[l] >= c.throttle_nominal ? 1.0 : 0.0;
+      done[l] = found[l];
+      t_ign[l] = 0.0, h_ign[l] = h[l], s_ign[l] = s[l];
+    }
     // Vertical coast (gravity + drag, midpoint rule), searching the first point where the
     // constant-burn throttle reaches the nominal one; linear interpolation inside the step. Near the
     // crossing k = throttle_nominal, so the mean mass uses it and two fixed-point passes suffice.
-    // The loop stops at the crossing or below the pad (data-dependent trip count: this search is
-    // serial per lane and only runs during the coast; the law itself is branch-free).
-    auto ds_dt = [&](double h, double s) {
-      const double rho = troposphere_density_kgpm3(std::max(h, 0.0), c.density_pad_kgpm3, c.temperature_pad_kelvin);
-      return g - half_cda * rho * s * std::sqrt(s * s + v_h2) / m;
+    // A lane stops at the crossing or below the pad (its state is then held); the block stops when
+    // all its lanes have.
+    const auto ds_dt = [&](double hh, double ss, int l) {
+      const double rho = troposphere_density_simd(simd_math::max_num(hh, 0.0), c.density_pad_kgpm3, c.temperature_pad_kelvin);
+      return g - half_cda * rho * ss * std::sqrt(ss * ss + v_h2[l]) / m[l];
     };
-    double h = h0, s = s0, k_prev = k_now, t = 0.0;
-    bool found = k_now >= c.throttle_nominal;
-    double t_ign = 0.0, h_ign = h0, s_ign = s0;
     for (int step = 0; step < n_steps; ++step) {
-      const double s_mid = s + 0.5 * dt * ds_dt(h, s);
-      const double h_mid = h - 0.5 * dt * s;
-      const double h_new = h - dt * s_mid;
-      const double s_new = s + dt * ds_dt(h_mid, s_mid);
-      double tb_unused = 0.0;
-      const double k_new = throttle_at(h_new, s_new, c.throttle_nominal, 2, &tb_unused);
-      const bool cross = !found && k_new >= c.throttle_nominal && h_new > 0.0;
-      const double w = std::clamp((c.throttle_nominal - k_prev) / (k_new - k_prev), 0.0, 1.0);
-      t_ign = cross ? t + w * dt : t_ign;
-      h_ign = cross ? h + w * (h_new - h) : h_ign;
-      s_ign = cross ? s + w * (s_new - s) : s_ign;
-      found = found || cross;
-      h = h_new;
-      s = s_new;
-      k_prev = k_new;
-      t += dt;
-      if (found || h_new <= 0.0) break;
+      const double t = static_cast<double>(step) * dt;
+#pragma omp simd
+      for (int l = 0; l < kB; ++l) {
+        const double hl = h[l], sl = s[l];
+        const double s_mid = sl + 0.5 * dt * ds_dt(hl, sl, l);
+        const double h_mid = hl - 0.5 * dt * sl;
+        const double h_new = hl - dt * s_mid;
+        const double s_new = sl + dt * ds_dt(h_mid, s_mid, l);
+        double tb_unused = 0.0;
+        const double k_new = throttle_at(std::integral_constant<int, 2>{}, h_new, s_new, l, tb_unused);
+        const bool live = done[l] == 0.0;
+        // One comparison each, used unconditionally (a float compare left inside a branch can trap,
+        // which keeps g++ from if-converting the loop). A NaN height ends the lane's search: it
+        // finds no crossing either way.
+        const bool above = h_new > 0.0;
+        const bool cross = live & (k_new >= c.throttle_nominal) & above;
+        const double w_raw = (c.throttle_nominal - k_prev[l]) / (k_new - k_prev[l]);
+        const double w = w_raw < 0.0 ? 0.0 : (w_raw > 1.0 ? 1.0 : w_raw);  // std::clamp, as selects
+        t_ign[l] = cross ? t + w * dt : t_ign[l];
+        h_ign[l] = cross ? hl + w * (h_new - hl) : h_ign[l];
+        s_ign[l] = cross ? sl + w * (s_new - sl) : s_ign[l];
+        found[l] = cross ? 1.0 : found[l];
+        h[l] = live ? h_new : hl;
+        s[l] = live ? s_new : sl;
+        k_prev[l] = live ? k_new : k_prev[l];
+        done[l] = live & (cross | !above) ? 1.0 : done[l];
+      }
+      bool all_done = true;
+      for (int l = 0; l < kB; ++l) all_done = all_done && done[l] != 0.0;
+      if (all_done) break;
     }
-    const double tb_nominal = 2.0 * h_ign / std::max(s_ign + v_td, kMinClosingSpeed_mps);
+    for (int l = 0; l < nb; ++l) {
+      const int i = b + l;
+      const bool valid = finite(pN[l]) && finite(pE[l]) && finite(pD[l]) && finite(vN[l]) && finite(vE[l]) &&
+                         finite(vD[l]) && finite(m[l]) && finite(thrust[l]) && finite(mdot[l]) && m[l] > 0.0 &&
+                         thrust[l] > 0.0 && mdot[l] > 0.0;
+      const bool descending = vD[l] > 0.0 && -pD[l] > 0.0;
+      const bool was_found = found[l] != 0.0;
+      const double tb_nominal = 2.0 * h_ign[l] / std::max(s_ign[l] + v_td, kMinClosingSpeed_mps);
 
-    // Lateral divert: null the horizontal velocity at A, then rest-to-rest over what is left.
-    const double a_div = c.divert_efficiency * c.throttle_nominal * thrust / m * std::sin(c.tilt_max_rad);
-    const double v_h = std::sqrt(v_h2);
-    const double drift = v_h / (2.0 * a_div);  // [s] times v gives the stopping distance
-    const double rN = pN + vN * drift, rE = pE + vE * drift;
-    const double t_div = v_h / a_div + 2.0 * std::sqrt(std::sqrt(rN * rN + rE * rE) / a_div);
-    const double divert_ratio = (t_div + c.lateral_lead_s) / std::max(tb_now, 1e-9);
-    const bool vertical_due = k_now >= c.throttle_nominal;
-    const bool divert_due = divert_ratio >= 1.0 && k_now >= c.throttle_min_ignite;
+      // Lateral divert: null the horizontal velocity at A, then rest-to-rest over what is left.
+      const double a_div = c.divert_efficiency * c.throttle_nominal * thrust[l] / m[l] * sin_tilt;
+      const double v_h = std::sqrt(v_h2[l]);
+      const double drift = v_h / (2.0 * a_div);  // [s] times v gives the stopping distance
+      const double rN = pN[l] + vN[l] * drift, rE = pE[l] + vE[l] * drift;
+      const double t_div = v_h / a_div + 2.0 * std::sqrt(std::sqrt(rN * rN + rE * rE) / a_div);
+      const double divert_ratio = (t_div + c.lateral_lead_s) / std::max(tb_now[l], 1e-9);
+      const bool vertical_due = k_now[l] >= c.throttle_nominal;
+      const bool divert_due = divert_ratio >= 1.0 && k_now[l] >= c.throttle_min_ignite;
 
-    std::uint32_t flags = 0;
-    flags |= (vertical_due || divert_due) ? ignition_flag::kIgniteNow : 0u;
-    flags |= (divert_due && !vertical_due) ? ignition_flag::kDivertLimited : 0u;
-    flags |= (divert_ratio > c.divert_short_ratio) ? ignition_flag::kDivertShort : 0u;
-    flags |= (k_now > c.throttle_late) ? ignition_flag::kLate : 0u;
-    flags |= (k_now > c.throttle_max) ? ignition_flag::kInfeasible : 0u;
-    flags |= found ? 0u : ignition_flag::kNoIgnitionInHorizon;
-    flags = descending ? flags : ignition_flag::kNotDescending | ignition_flag::kNoIgnitionInHorizon;
-    flags = valid ? flags : ignition_flag::kInvalidInput;
-    const bool ok = valid && descending;
-    const bool ok_found = ok && found;
-    out.throttle_now[i] = ok ? k_now : kNaN;
-    out.time_to_ignition_s[i] = ok_found ? t_ign : kNaN;
-    out.height_ignition_m[i] = ok_found ? h_ign : kNaN;
-    out.speed_ignition_mps[i] = ok_found ? s_ign : kNaN;
-    out.burn_time_s[i] = ok_found ? tb_nominal : kNaN;
-    if (out.divert_ratio != nullptr) out.divert_ratio[i] = ok ? divert_ratio : kNaN;
-    out.flags[i] = flags;
+      std::uint32_t flags = 0;
+      flags |= (vertical_due || divert_due) ? ignition_flag::kIgniteNow : 0u;
+      flags |= (divert_due && !vertical_due) ? ignition_flag::kDivertLimited : 0u;
+      flags |= (divert_ratio > c.divert_short_ratio) ? ignition_flag::kDivertShort : 0u;
+      flags |= (k_now[l] > c.throttle_late) ? ignition_flag::kLate : 0u;
+      flags |= (k_now[l] > c.throttle_max) ? ignition_flag::kInfeasible : 0u;
+      flags |= was_found ? 0u : ignition_flag::kNoIgnitionInHorizon;
+      flags = descending ? flags : ignition_flag::kNotDescending | ignition_flag::kNoIgnitionInHorizon;
+      flags = valid ? flags : ignition_flag::kInvalidInput;
+      const bool ok = valid && descending;
+      const bool ok_found = ok && was_found;
+      out.throttle_now[i] = ok ? k_now[l] : kNaN;
+      out.time_to_ignition_s[i] = ok_found ? t_ign[l] : kNaN;
+      out.height_ignition_m[i] = ok_found ? h_ign[l] : kNaN;
+      out.speed_ignition_mps[i] = ok_found ? s_ign[l] : kNaN;
+      out.burn_time_s[i] = ok_found ? tb_nominal : kNaN;
+      if (out.divert_ratio != nullptr) out.divert_ratio[i] = ok ? divert_ratio : kNaN;
+      out.flags[i] = flags;
+    }
   }
 }
 

@@ -27,6 +27,9 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 constexpr double kG0 = kStandardGravity_mps2;
+/// [m] Height above the deck below which the aerodynamic descent asks the landing-burn ignition
+/// predictor (its troposphere model) whether to light; above, it steers by the impact predictor.
+constexpr double kIgnitionHandover_m = 10000.0;
 
 double clamp(double v, double lo, double hi) { return std::min(std::max(v, lo), hi); }
 
@@ -380,6 +383,14 @@ struct MissionBatch::Impl {
   // is the same bit for bit: a crossing at t <= lead lies in the first ceil(lead / step) steps,
   // and one found later or not at all both mean "not yet" (tests/core/landing_guidance_test.cpp).
   gnc::IgnitionPredictorConfig ignition_trigger;
+  /// The trigger's predictions for this GNC step, flown for all aerodynamic-descent lanes below the
+  /// handover height in one vectorised call before the lanes' GNC (ignition_predictions_lanes), with
+  /// the inputs they were flown from: ign_in rows p (3), v (3), mass, thrust, mass flow; ign_lane
+  /// the lanes; ign_slot each lane's index in them (-1: none this step).
+  std::array<std::vector<double>, 9> ign_in;
+  std::vector<int> ign_lane, ign_slot;
+  std::vector<double> ign_throttle, ign_time, ign_height, ign_speed, ign_burn, ign_divert;
+  std::vector<std::uint32_t> ign_flags;
 
   Impl(const MissionConfig& mission, std::vector<LaneInputs> lanes, MissionOptions opts);
   void set_mass_properties();
@@ -387,6 +398,22 @@ struct MissionBatch::Impl {
   void sense_and_navigate(double t, double h, int substeps);
   void gnc(double t, double h_gnc);
   void gnc_lane(int i, double t, double h_gnc);
+  /// Lane i's position relative to the touchdown point in the flat pad frame G, with the height
+  /// above the deck from the navigation estimate's altitude (est_alt) and the aim point's height
+  /// (the CG where the leg tips touch the deck upright, plus the aim height), and its velocity in G.
+  void pad_state_G(int i, Vec3& p_PBcm_G_m, Vec3& v_EBcm_G_mps) const;
+  /// [m] Height above the pad P of the point Q guidance aims lane i's centre of mass at: where the
+  /// CG is when the leg tips touch the deck upright (h_td = cg_x - tip_x), plus the aim height.
+  double aim_height_m(int i) const {
+    return dyn->cg_B_m(0)[i] - m.vehicle().landing_legs->tip_x_m + m.landing_burn.aim_height_m;
+  }
+  /// The landing-burn trigger's predictions (ign_*) for this GNC step, after geodesy_and_air_lanes.
+  void ignition_predictions_lanes();
+  /// The trigger's prediction for lane i from these inputs: this step's batched one when it was
+  /// flown from the same inputs (the same bits: predict_ignition gives a lane the same result in
+  /// any batch), else flown now.
+  gnc::IgnitionPrediction ignition_prediction(int i, const Vec3& p_PBcm_G_m, const Vec3& v_EBcm_G_mps, double mass_kg,
+                                              double thrust_max_n, double mass_flow_max_kgps) const;
   /// est_* for lanes [0, n): the navigation estimates' geodesy and US76 in one vectorised pass (the
   /// same inline functions gnc_lane called lane by lane until session 17, the same values).
   void geodesy_and_air_lanes();
@@ -586,6 +613,8 @@ MissionBatch::Impl::Impl(const MissionConfig& mission, std::vector<LaneInputs> l
   use_engines_for_control.assign(unp, 1);
   fins_take_feedforward.assign(unp, 0);
   fins_active.assign(unp, 0);
+  for (auto& a : ign_in) a.reserve(unp);
+  ign_slot.assign(unp, -1);
   rec.resize(unp);
   lowest_tip_m.assign(unp, 0.0);
   traj.resize(unp);
@@ -1712,6 +1741,7 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
     if (!fins_active[ui]) fin_auth_yz[ui] = fin_auth_x[ui] = 0.0;
   }
   geodesy_and_air_lanes();
+  ignition_predictions_lanes();
   std::fill(ff_on.begin(), ff_on.end(), 0);
   std::fill(ff_set.begin(), ff_set.end(), 0);
   std::fill(stiff_due.begin(), stiff_due.end(), 0);
@@ -1919,6 +1949,81 @@ void MissionBatch::Impl::estimate_wind(double h_est) {
   }
 }
 
+void MissionBatch::Impl::pad_state_G(int i, Vec3& p_PBcm_G_m, Vec3& v_EBcm_G_mps) const {
+  const std::size_t ui = static_cast<std::size_t>(i);
+  const NavEstimate& est = nav->estimate(i);
+  const double h_td = aim_height_m(i);
+  // Horizontal position in the flat pad frame G; height above the deck from the ellipsoid (the
+  // tangent plane leaves the sea surface by d^2 / 2R: 150 m at 44 km).
+  p_PBcm_G_m = R_EG.transpose() * (est.p_EBcm_E_m - p_target_E);
+  p_PBcm_G_m.z() = -(est_alt[ui] - m.target.alt_m) + h_td;
+  v_EBcm_G_mps = R_EG.transpose() * est.v_EBcm_E_mps;
+}
+
+void MissionBatch::Impl::ignition_predictions_lanes() {
+  // The lanes whose GNC will ask (aerodynamic descent below the handover height), with the inputs
+  // gnc_lane will pass; a lane whose inputs differ by then (an engine failing at this step) flies
+  // its own (ignition_prediction).
+  ign_lane.clear();
+  for (auto& a : ign_in) a.clear();
+  const LandingBurnConfig& lb = m.landing_burn;
+  for (int i = 0; i < n; ++i) {
+    const std::size_t ui = static_cast<std::size_t>(i);
+    ign_slot[ui] = -1;
+    if (phase[ui] != MissionPhase::aero_descent) continue;
+    Vec3 p_G, v_G;
+    pad_state_G(i, p_G, v_G);
+    if (!(-p_G.z() < kIgnitionHandover_m)) continue;
+    ign_slot[ui] = static_cast<int>(ign_lane.size());
+    ign_lane.push_back(i);
+    for (int k = 0; k < 3; ++k) {
+      ign_in[static_cast<std::size_t>(k)].push_back(p_G[k]);
+      ign_in[static_cast<std::size_t>(3 + k)].push_back(v_G[k]);
+    }
+    ign_in[6].push_back(x.at(kMass, i));
+    ign_in[7].push_back(engines->full_thrust_n(lb.engine, i, 101325.0));
+    ign_in[8].push_back(m.vehicle().engines.engine.mass_flow_max_kgps);
+  }
+  const std::size_t nq = ign_lane.size();
+  if (nq == 0) return;
+  for (auto* a : {&ign_throttle, &ign_time, &ign_height, &ign_speed, &ign_burn, &ign_divert}) a->resize(nq);
+  ign_flags.resize(nq);
+  gnc::IgnitionPredictorInput pin;
+  for (int k = 0; k < 3; ++k) {
+    pin.p_PBcm_G_m[static_cast<std::size_t>(k)] = ign_in[static_cast<std::size_t>(k)].data();
+    pin.v_EBcm_G_mps[static_cast<std::size_t>(k)] = ign_in[static_cast<std::size_t>(3 + k)].data();
+  }
+  pin.mass_kg = ign_in[6].data();
+  pin.thrust_max_n = ign_in[7].data();
+  pin.mass_flow_max_kgps = ign_in[8].data();
+  pin.n = static_cast<int>(nq);
+  gnc::IgnitionPredictorOutput pout;
+  pout.throttle_now = ign_throttle.data();
+  pout.time_to_ignition_s = ign_time.data();
+  pout.height_ignition_m = ign_height.data();
+  pout.speed_ignition_mps = ign_speed.data();
+  pout.burn_time_s = ign_burn.data();
+  pout.divert_ratio = ign_divert.data();
+  pout.flags = ign_flags.data();
+  gnc::predict_ignition(ignition_trigger, pin, pout);
+}
+
+gnc::IgnitionPrediction MissionBatch::Impl::ignition_prediction(int i, const Vec3& p_PBcm_G_m, const Vec3& v_EBcm_G_mps,
+                                                                double mass_kg, double thrust_max_n,
+                                                                double mass_flow_max_kgps) const {
+  const int slot = ign_slot[static_cast<std::size_t>(i)];
+  if (slot >= 0) {
+    const std::size_t q = static_cast<std::size_t>(slot);
+    const double given[9] = {p_PBcm_G_m.x(), p_PBcm_G_m.y(), p_PBcm_G_m.z(), v_EBcm_G_mps.x(), v_EBcm_G_mps.y(),
+                             v_EBcm_G_mps.z(), mass_kg, thrust_max_n, mass_flow_max_kgps};
+    bool same = true;
+    for (std::size_t k = 0; k < 9; ++k) same = same && ign_in[k][q] == given[k];
+    if (same)
+      return {ign_throttle[q], ign_time[q], ign_height[q], ign_speed[q], ign_burn[q], ign_divert[q], ign_flags[q]};
+  }
+  return gnc::predict_ignition_one(ignition_trigger, p_PBcm_G_m, v_EBcm_G_mps, mass_kg, thrust_max_n, mass_flow_max_kgps);
+}
+
 void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
   const std::size_t ui = static_cast<std::size_t>(i);
   MissionPhase& ph = phase[ui];
@@ -1979,14 +2084,9 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       drag_scale[ui] += std::min(h_gnc / 2.0, 1.0) * (ratio - drag_scale[ui]);
     }
   }
-  // Guidance aims the centre of mass at the point Q above the pad where it is when the leg tips touch
-  // the deck upright: h_td = cg_x - tip_x above P.
-  const double h_td = cg.x() - veh.landing_legs->tip_x_m + m.landing_burn.aim_height_m;
-  // Horizontal position in the flat pad frame G; height above the deck from the ellipsoid (the
-  // tangent plane leaves the sea surface by d^2 / 2R: 150 m at 44 km).
-  Vec3 p_PBcm_G = R_EG.transpose() * (p - p_target_E);
-  p_PBcm_G.z() = -(alt - m.target.alt_m) + h_td;
-  const Vec3 v_G = R_EG.transpose() * v;
+  const double h_td = aim_height_m(i);
+  Vec3 p_PBcm_G, v_G;
+  pad_state_G(i, p_PBcm_G, v_G);
   const double height_m = -p_PBcm_G.z();
 
   // Scheduled engine failures.
@@ -2373,7 +2473,6 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
       const LandingBurnConfig& lb = m.landing_burn;
       const double thrust_max = engines->full_thrust_n(lb.engine, i, 101325.0);
       const double flow_max = veh.engines.engine.mass_flow_max_kgps;
-      constexpr double kHandover_m = 10000.0;  // below: the ignition predictor (troposphere model)
       // Steer the predicted landing point (rotating Earth, drag of body and fins with the estimated
       // drag scale and the wind forecast, no lateral force, the landing burn as a gravity turn)
       // onto the target: ZEM-only guidance a = N ZEM / t_go^2 (N = 3 is the optimal constant gain
@@ -2386,10 +2485,9 @@ void MissionBatch::Impl::gnc_lane(int i, double t, double h_gnc) {
         const Vec3 zem = horizontal(p_descent_aim_E[ui] - predicted_impact_E[ui]);
         a_cmd_E = m.descent.zem_gain * zem / (t_go * t_go);
       }
-      if (height_m < kHandover_m) {
+      if (height_m < kIgnitionHandover_m) {
         // Landing-burn ignition.
-        const gnc::IgnitionPrediction ig =
-            gnc::predict_ignition_one(ignition_trigger, p_PBcm_G, v_G, mass_kg, thrust_max, flow_max);
+        const gnc::IgnitionPrediction ig = ignition_prediction(i, p_PBcm_G, v_G, mass_kg, thrust_max, flow_max);
         // The engine lights ignition_lead_s before the predicted point: now, or at that instant
         // inside the coming GNC period (EngineCluster::ignition_switch_after_s). Until session 16
         // it lit at the GNC step after the one that found the point within the lead, which made the

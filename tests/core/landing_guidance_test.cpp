@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -732,6 +733,78 @@ TEST(IgnitionPredictor, AHorizonOneStepPastTheLeadGivesTheSameTrigger) {
   // The grid has states on both sides of every lead (otherwise the test would prove nothing).
   EXPECT_GT(yes, 20);
   EXPECT_GT(no, 20);
+}
+
+TEST(IgnitionPredictor, ALaneGetsTheSameResultInAnyBatchAndPosition) {
+  // The predictor runs blocks of 8 lanes through one vector loop (a short block padded); the
+  // mission flies its trigger's lanes together and falls back to the one-lane call, and relies on
+  // both giving a lane the same bits. 21 lanes (two full blocks and a short one) with states that
+  // end their searches at different steps (found at once, found later, not found, below the pad,
+  // ascending, invalid), forwards and reversed, each against the lane alone.
+  IgnitionPredictorConfig cfg;
+  cfg.drag_area_m2 = kDragArea_m2;
+  cfg.horizon_s = 3.0;
+  constexpr int kN = 21;
+  std::vector<double> p[3], v[3], mass(kN, 28e3), thrust(kN, kThrustSeaLevel_n), flow(kN, kMassFlowMax_kgps);
+  for (int k = 0; k < 3; ++k) p[k].assign(kN, 0.0), v[k].assign(kN, 0.0);
+  for (int i = 0; i < kN; ++i) {
+    p[0][i] = 30.0 * (i % 5) - 50.0;
+    p[1][i] = 17.0 * (i % 3);
+    p[2][i] = -(250.0 + 420.0 * i);
+    v[0][i] = 3.0 - 0.5 * i;
+    v[2][i] = 90.0 + 11.0 * i;
+  }
+  v[2][4] = -5.0;                                         // ascending
+  p[2][9] = 20.0;                                         // below the pad
+  mass[13] = std::numeric_limits<double>::quiet_NaN();    // invalid
+  p[2][17] = -150.0, v[2][17] = 300.0;                    // lit at once
+  const auto run = [&](const std::vector<int>& order) {
+    std::vector<double> in[9];
+    for (int i : order) {
+      for (int k = 0; k < 3; ++k) in[k].push_back(p[k][i]), in[3 + k].push_back(v[k][i]);
+      in[6].push_back(mass[i]), in[7].push_back(thrust[i]), in[8].push_back(flow[i]);
+    }
+    const std::size_t n = order.size();
+    std::vector<double> out[6];
+    for (auto& o : out) o.assign(n, -1.0);
+    std::vector<std::uint32_t> flags(n, 0);
+    IgnitionPredictorInput pin;
+    for (int k = 0; k < 3; ++k) pin.p_PBcm_G_m[k] = in[k].data(), pin.v_EBcm_G_mps[k] = in[3 + k].data();
+    pin.mass_kg = in[6].data(), pin.thrust_max_n = in[7].data(), pin.mass_flow_max_kgps = in[8].data();
+    pin.n = static_cast<int>(n);
+    IgnitionPredictorOutput pout{out[0].data(), out[1].data(), out[2].data(), out[3].data(), out[4].data(),
+                                 out[5].data(), flags.data()};
+    predict_ignition(cfg, pin, pout);
+    std::vector<IgnitionPrediction> r(kN);
+    for (std::size_t j = 0; j < n; ++j)
+      r[static_cast<std::size_t>(order[j])] = {out[0][j], out[1][j], out[2][j], out[3][j], out[4][j], out[5][j], flags[j]};
+    return r;
+  };
+  std::vector<int> forwards(kN), backwards(kN);
+  for (int i = 0; i < kN; ++i) forwards[i] = i, backwards[i] = kN - 1 - i;
+  const std::vector<IgnitionPrediction> fw = run(forwards), bw = run(backwards);
+  const auto bits = [](double x) { return std::bit_cast<std::uint64_t>(x); };
+  int found = 0, not_found = 0;
+  for (int i = 0; i < kN; ++i) {
+    const IgnitionPrediction one = predict_ignition_one(cfg, {p[0][i], p[1][i], p[2][i]}, {v[0][i], v[1][i], v[2][i]},
+                                                        mass[i], thrust[i], flow[i]);
+    for (const IgnitionPrediction* r : {&fw[i], &bw[i]}) {
+      EXPECT_EQ(bits(r->throttle_now), bits(one.throttle_now)) << i;
+      EXPECT_EQ(bits(r->time_to_ignition_s), bits(one.time_to_ignition_s)) << i;
+      EXPECT_EQ(bits(r->height_ignition_m), bits(one.height_ignition_m)) << i;
+      EXPECT_EQ(bits(r->speed_ignition_mps), bits(one.speed_ignition_mps)) << i;
+      EXPECT_EQ(bits(r->burn_time_s), bits(one.burn_time_s)) << i;
+      EXPECT_EQ(bits(r->divert_ratio), bits(one.divert_ratio)) << i;
+      EXPECT_EQ(r->flags, one.flags) << i;
+    }
+    ((one.flags & ignition_flag::kNoIgnitionInHorizon) ? not_found : found) += 1;
+  }
+  // The lanes cover both outcomes and the special cases.
+  EXPECT_GT(found, 3);
+  EXPECT_GT(not_found, 3);
+  EXPECT_NE(fw[4].flags & ignition_flag::kNotDescending, 0u);
+  EXPECT_EQ(fw[13].flags, ignition_flag::kInvalidInput);
+  EXPECT_NE(fw[17].flags & ignition_flag::kIgniteNow, 0u);
 }
 
 TEST(IgnitionPredictor, FlagsLateInfeasibleAndNotDescending) {

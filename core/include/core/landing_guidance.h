@@ -221,7 +221,9 @@ struct IgnitionPredictorOutput {
 /// Ignition predictor over all lanes. Ignition rule (kIgniteNow): throttle_now >= throttle_nominal,
 /// or divert_ratio >= 1 and throttle_now >= throttle_min_ignite. No allocation, no exceptions; at
 /// most horizon_s / coast_step_s coast steps per lane (a lane stops at its ignition point or the
-/// pad). Precondition: a valid config.
+/// pad). Vectorised over blocks of 8 lanes (a block's search ends when all of its lanes have; a
+/// short block is padded), with simd_math's exp, log and atan2: a lane's result is the same bits
+/// in any batch, at any position, and from predict_ignition_one. Precondition: a valid config.
 void predict_ignition(const IgnitionPredictorConfig& config, const IgnitionPredictorInput& input,
                       const IgnitionPredictorOutput& output) noexcept;
 
