@@ -883,9 +883,11 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
   if (perfect) return;
   nav->propagate(nav_samples.data(), nav_active.data(), h);
   int most_fixes = 0;
-  const double sparse_hz = m.navigation.gnss_rate_before_entry_hz;
-  const std::uint64_t sparse_every =
-      sparse_hz > 0.0 ? static_cast<std::uint64_t>(std::llround(m.navigation.gnss.rate_hz / sparse_hz)) : 1;
+  const auto keep_every = [&](double rate_hz) {  // receiver epochs per fix taken (0 Hz: every fix)
+    return rate_hz > 0.0 ? static_cast<std::uint64_t>(std::llround(m.navigation.gnss.rate_hz / rate_hz)) : std::uint64_t{1};
+  };
+  const std::uint64_t sparse_every = keep_every(m.navigation.gnss_rate_before_entry_hz);
+  const std::uint64_t descent_every = keep_every(m.navigation.gnss_rate_before_landing_burn_hz);
   for (int i = 0; i < n; ++i) {
     const std::size_t ui = static_cast<std::size_t>(i);
     nav_fix_count[ui] = 0;
@@ -893,11 +895,15 @@ void MissionBatch::Impl::sense_and_navigate(double t, double h, int substeps) {
     const Vec3 p(x.at(kPx, i), x.at(kPy, i), x.at(kPz, i));
     const Vec3 v(x.at(kVx, i), x.at(kVy, i), x.at(kVz, i));
     // Before the entry burn the receiver gives one fix in `sparse_every` (by epoch, so the same
-    // fixes whatever the step; navigation.gnss_rate_before_entry_hz), every fix from the step the
-    // burn starts: a receiver set to a lower output rate until then. (Until session 16 the rule was
-    // applied where a fix was delivered, and the receiver drew every epoch's fix: 2 % of the CPU.)
-    const bool sparse = sparse_every > 1 && phase[ui] < MissionPhase::entry_burn;
-    gnss[ui]->observe(t, p, v, sparse ? sparse_every : 1);
+    // fixes whatever the step; navigation.gnss_rate_before_entry_hz), from the step the burn starts
+    // one in `descent_every` (navigation.gnss_rate_before_landing_burn_hz), every fix from the step
+    // the landing burn lights: a receiver set to a lower output rate until then. (Until session 16
+    // the rule was applied where a fix was delivered, and the receiver drew every epoch's fix: 2 %
+    // of the CPU.)
+    const std::uint64_t every = phase[ui] < MissionPhase::entry_burn     ? sparse_every
+                                : phase[ui] < MissionPhase::landing_burn ? descent_every
+                                                                         : 1;
+    gnss[ui]->observe(t, p, v, every);
     int& count = nav_fix_count[ui];
     while (count < kGnssMaxPendingFixes && gnss[ui]->poll(t, nav_fixes[ui][static_cast<std::size_t>(count)])) ++count;
     most_fixes = std::max(most_fixes, count);

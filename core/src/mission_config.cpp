@@ -254,6 +254,8 @@ void parse_navigation(TomlReader& reader, const toml::table& t, NavigationConfig
                {"gnss_sigma_velocity_mps", &g.sigma_velocity_mps, 1.0, non_negative, ">= 0 m/s", "m/s"},
                {"gnss_gate_chi2", &nav.gnss_gate_chi2, 1.0, non_negative, ">= 0", "chi-square threshold"},
                {"gnss_rate_before_entry_hz", &nav.gnss_rate_before_entry_hz, 1.0, non_negative, ">= 0 Hz (0: every fix)", "Hz"},
+               {"gnss_rate_before_landing_burn_hz", &nav.gnss_rate_before_landing_burn_hz, 1.0, non_negative,
+                ">= 0 Hz (0: every fix)", "Hz"},
                {"gnss_gate_reset_fixes", &reset_fixes, 1.0,
                 [](double v) { return v >= 0 && v <= 1e6 && v == std::floor(v); }, "an integer in [0, 1000000]",
                 "a count of GNSS fixes"}},
@@ -439,10 +441,12 @@ MissionConfig parse_mission(const std::string& text, const std::string& file, co
                        " s (windows in increasing time, not overlapping)");
     }
   }
-  if (const double sparse = m.navigation.gnss_rate_before_entry_hz; sparse > 0.0) {
+  for (const auto& [key, sparse] : {std::pair<const char*, double>{"gnss_rate_before_entry_hz", m.navigation.gnss_rate_before_entry_hz},
+                                    {"gnss_rate_before_landing_burn_hz", m.navigation.gnss_rate_before_landing_burn_hz}}) {
+    if (!(sparse > 0.0)) continue;
     const double every = m.navigation.gnss.rate_hz / sparse;
     if (!(every >= 1.0 - 1e-9) || std::fabs(every - std::round(every)) > 1e-6)
-      reader.add(root.get("navigation"), "navigation.gnss_rate_before_entry_hz",
+      reader.add(root.get("navigation"), std::string("navigation.") + key,
                  "must divide the receiver's rate navigation.gnss_rate_hz = " + std::to_string(m.navigation.gnss.rate_hz) +
                      " Hz (a whole number of its fixes per fix taken)");
   }

@@ -139,7 +139,7 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
                            "[coast]\nbraking_fraction = 1.5\n[entry_burn]\nengines = [1, 12]\nearly_predict_period_s = 0.5\n[descent]\nzem_gain = -1.0\nwind_forecast = \"yes\"\npredict_period_s = 0.0\npredictor_high_step_s = -6.0\n"
                            "[landing_burn]\nsensed_disturbance = 1\ngravity_turn_height_m = -10.0\nschedule_bounds_divert_only = 0\n"
                            "steer_percussion_point = \"yes\"\nrcs_pitch_yaw_assist = 2\ndivert_efficiency = 1.5\nlateral_brake_mps2 = -4.0\nlateral_brake_lag_s = -1.0\nglide_slope_deg = -1.0\n"
-                           "[navigation]\ngnss_gate_reset_fixes = 2.5\ngnss_rate_before_entry_hz = 3.0\n[control]\nbraking_fraction = 1.5\n"
+                           "[navigation]\ngnss_gate_reset_fixes = 2.5\ngnss_rate_before_entry_hz = 3.0\ngnss_rate_before_landing_burn_hz = 4.0\n[control]\nbraking_fraction = 1.5\n"
                            "[run]\n[[run.step_windows]]\nfrom_s = 200.0\nuntil_s = 100.0\nstep_s = 0.03\n"
                            "[[run.step_windows]]\nfrom_s = 50.0\nuntil_s = 300.0\nstep_s = 0.04\n"
                            "[[run.step_windows]]\nfrom_s = 400.0\n[[run.step_windows]]\nfrom_s = 500.0\nuntil_s = 600.0\nstep_s = 1.5\n"
@@ -188,6 +188,7 @@ TEST(MissionConfig, BadValuesAreReportedWithLocationKeyAndExpectation) {
     // Session 15: the filter's fix rate before the entry burn takes whole fixes of the receiver's 10 Hz.
     EXPECT_NE(what.find("navigation.gnss_rate_before_entry_hz"), std::string::npos) << what;
     EXPECT_NE(what.find("must divide the receiver's rate"), std::string::npos) << what;
+    EXPECT_NE(what.find("navigation.gnss_rate_before_landing_burn_hz"), std::string::npos) << what;  // session 22
     // Session 8: the attitude loop's braking curve takes a fraction of the authority.
     EXPECT_NE(what.find("control.braking_fraction"), std::string::npos) << what;
     EXPECT_NE(what.find("in [0, 1] (0: off)"), std::string::npos) << what;
@@ -536,16 +537,19 @@ TEST(Mission, TheFilterHoldsTheAscentVelocityOnCoarseStepsWithoutGatingAFix) {
   for (const std::string& line : batch.record(0).event_notes) EXPECT_EQ(line.find("rejected by the gate"), std::string::npos) << line;
 }
 
-TEST(Mission, TheFilterTakesOneFixASecondBeforeTheEntryBurnAndEveryFixFromIt) {
+TEST(Mission, TheFilterTakesOneFixASecondBeforeTheEntryBurnFiveUntilTheLandingBurnAndEveryFixInIt) {
   // The drone-ship mission's filter takes the 10 Hz receiver's fixes at 1 Hz until the entry burn
-  // starts (navigation.gnss_rate_before_entry_hz), all of them from then on; flown without the
-  // setting, it takes all of them throughout (all that the steps sample). Counts within a few
-  // fixes (the latency and the phase change fall between epochs); the flight lands either way.
+  // starts (navigation.gnss_rate_before_entry_hz), at 5 Hz until the landing burn lights
+  // (navigation.gnss_rate_before_landing_burn_hz), all of them from then on; flown without the
+  // settings, it takes all of them throughout (all that the steps sample). Counts within a few
+  // fixes (the latency and the phase changes fall between epochs); the flight lands either way.
   MissionConfig sparse = load_mission(source("data/missions/asds.toml"));
   ASSERT_EQ(sparse.navigation.gnss_rate_before_entry_hz, 1.0);
+  ASSERT_EQ(sparse.navigation.gnss_rate_before_landing_burn_hz, 5.0);
   ASSERT_EQ(sparse.navigation.gnss.rate_hz, 10.0);
   MissionConfig every = sparse;
   every.navigation.gnss_rate_before_entry_hz = 0.0;
+  every.navigation.gnss_rate_before_landing_burn_hz = 0.0;
   MissionBatch a(sparse, {LaneInputs{}}), b(every, {LaneInputs{}});
   a.run();
   b.run();
@@ -554,9 +558,10 @@ TEST(Mission, TheFilterTakesOneFixASecondBeforeTheEntryBurnAndEveryFixFromIt) {
     EXPECT_EQ(r.outcome, Outcome::landed) << r.reason;
   }
   const double t_entry = event_time(a.record(0), MissionEvent::entry_burn_start);
+  const double t_landing = event_time(a.record(0), MissionEvent::landing_burn_start);
   const double t_end_a = a.record(0).t_end_s, t_end_b = b.record(0).t_end_s;
-  ASSERT_TRUE(std::isfinite(t_entry) && std::isfinite(t_end_a) && std::isfinite(t_end_b));
-  const double expected_a = t_entry * 1.0 + (t_end_a - t_entry) * 10.0;
+  ASSERT_TRUE(std::isfinite(t_entry) && std::isfinite(t_landing) && std::isfinite(t_end_a) && std::isfinite(t_end_b));
+  const double expected_a = t_entry * 1.0 + (t_landing - t_entry) * 5.0 + (t_end_a - t_landing) * 10.0;
   EXPECT_NEAR(static_cast<double>(a.gnss_fixes_processed(0)), expected_a, 3.0);
   // Every fix the flight samples: a step longer than the receiver's 0.1 s (the ascent's 0.4 s, the
   // flip's 0.2 s, the coast's 1 s) sees one epoch per step (GnssReceiver::observe).

@@ -216,6 +216,10 @@ struct NavigationConfig {
   /// IMU between fixes; the entry burn, the descent and the landing, which aim with the estimate,
   /// get the full rate (docs/gnc/navigation.md).
   double gnss_rate_before_entry_hz = 0.0;
+  /// [Hz] rate at which the filter takes the receiver's fixes from the entry burn's start until the
+  /// landing burn lights (the same rule: epochs k with k a multiple of gnss.rate_hz / this); every
+  /// fix from the landing burn on. 0: every fix (docs/gnc/navigation.md).
+  double gnss_rate_before_landing_burn_hz = 0.0;
   NavInitialEstimate initial_sigmas;  ///< sigmas only (the mean is the truth at liftoff)
 };
 
