@@ -1714,9 +1714,12 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
   // become active (before session 14 such a lane had none until the next refresh). Session 12,
   // 0.2 s instead of 0.1 s: the same landing counts at four seeds, about 3 % less CPU (the
   // authority's 84 table lookups per lane and refresh); session 14, 0.5 s (with the new lanes'
-  // immediate refresh): docs/campaign_runner.md. The wind estimate keeps its 0.2 s.
+  // immediate refresh): docs/campaign_runner.md. The wind estimate (a first-order filter with
+  // wind_estimate_tau_s = 2 s) every 0.4 s since session 22 (0.2 s before): three fin and body
+  // load evaluations per lane and update were 3.5 % of the CPU; seven seeds land 13957 of 14000
+  // against 13956, RTLS 5986 of 6000 either way, the same miss and touchdown-speed percentiles.
   constexpr double kFinAuthorityPeriod_s = 0.5;
-  constexpr double kWindEstimatePeriod_s = 0.2;
+  constexpr double kWindEstimatePeriod_s = 0.4;
   auto on_grid = [&](double period_s) {
     return std::llround(t / h_gnc) % std::max(1L, std::lround(period_s / h_gnc)) == 0;
   };
