@@ -746,12 +746,16 @@ void NavFilterBatch::update_block(int b) {
   // Joseph form P = (I - K H) P (I - K H)^T + K R K^T, expanded for H = [I 0] so that only 15x6
   // factors appear: M = (I - K H) P = P - K (H P), with H P the first six rows of P;
   // M (I - K H)^T = M - (M H^T) K^T with M H^T the first six columns of M; so
-  // P = M + (K R - M H^T) K^T. The same value as the dense form (the products are reassociated),
-  // about 3200 multiply-adds instead of 8600. M in A_, N = K R - M H^T in N_, the new P in B_.
+  // P = M + (K R - M H^T) K^T. The same value as the dense form (the products are reassociated).
+  // M in A_, N = K R - M H^T in N_, the new P in B_. The new P is symmetric, so only its upper
+  // triangle (j >= r) is formed and mirrored (session 22; all 225 entries before, averaged with
+  // their mirrors afterwards): that needs M(r, j) for j >= r and, for N, j < 6; about 2400
+  // multiply-adds instead of 3200.
   for (int r = 0; r < kN; ++r) {
     V8 k[6];
     for (int j = 0; j < 6; ++j) k[j] = load8(blk(K_, el15x6(r, j), b));
     for (int j = 0; j < kN; ++j) {
+      if (j >= 6 && j < r) continue;  // below the diagonal and right of H^T: not needed
       V8 m = load8(blk(P_, el(r, j), b));
       for (int q = 0; q < 6; ++q) m -= k[q] * load8(blk(P_, el(q, j), b));
       store8(blk(A_, el(r, j), b), m);
@@ -765,10 +769,11 @@ void NavFilterBatch::update_block(int b) {
   for (int r = 0; r < kN; ++r) {
     V8 n[6];
     for (int q = 0; q < 6; ++q) n[q] = load8(blk(N_, el15x6(r, q), b));
-    for (int j = 0; j < kN; ++j) {
+    for (int j = r; j < kN; ++j) {
       V8 v = load8(blk(A_, el(r, j), b));
       for (int q = 0; q < 6; ++q) v += n[q] * load8(blk(K_, el15x6(j, q), b));
       store8(blk(B_, el(r, j), b), v);
+      store8(blk(B_, el(j, r), b), v);
     }
   }
   // Covariance reset for the attitude error (Sola 2017, sec. 6.3): B <- G B G^T on the attitude rows
@@ -816,7 +821,8 @@ void NavFilterBatch::update_block(int b) {
       b2[l] = x0 * g[6][l] + x1 * g[7][l] + x2 * g[8][l];
     }
   }
-  // P <- (B + B^T) / 2 for the updated lanes (removes the rounding asymmetry of the products).
+  // P <- (B + B^T) / 2 for the updated lanes (removes the rounding asymmetry of the attitude
+  // reset's products; B itself is symmetric above).
   for (int j = 0; j < kN; ++j)
     for (int i = 0; i <= j; ++i) {
       const double* bij = blk(B_, el(i, j), b);
