@@ -385,10 +385,10 @@ struct MissionBatch::Impl {
   gnc::IgnitionPredictorConfig ignition_trigger;
   /// The trigger's predictions for this GNC step, flown for all aerodynamic-descent lanes below the
   /// handover height in one vectorised call before the lanes' GNC (ignition_predictions_lanes), with
-  /// the inputs they were flown from: ign_in rows p (3), v (3), mass, thrust, mass flow; ign_lane
-  /// the lanes; ign_slot each lane's index in them (-1: none this step).
+  /// the inputs they were flown from: ign_in rows p (3), v (3), mass, thrust, mass flow; ign_slot
+  /// each lane's index in them (-1: none this step).
   std::array<std::vector<double>, 9> ign_in;
-  std::vector<int> ign_lane, ign_slot;
+  std::vector<int> ign_slot;
   std::vector<double> ign_throttle, ign_time, ign_height, ign_speed, ign_burn, ign_divert;
   std::vector<std::uint32_t> ign_flags;
 
@@ -1973,7 +1973,6 @@ void MissionBatch::Impl::ignition_predictions_lanes() {
   // The lanes whose GNC will ask (aerodynamic descent below the handover height), with the inputs
   // gnc_lane will pass; a lane whose inputs differ by then (an engine failing at this step) flies
   // its own (ignition_prediction).
-  ign_lane.clear();
   for (auto& a : ign_in) a.clear();
   const LandingBurnConfig& lb = m.landing_burn;
   for (int i = 0; i < n; ++i) {
@@ -1983,8 +1982,7 @@ void MissionBatch::Impl::ignition_predictions_lanes() {
     Vec3 p_G, v_G;
     pad_state_G(i, p_G, v_G);
     if (!(-p_G.z() < kIgnitionHandover_m)) continue;
-    ign_slot[ui] = static_cast<int>(ign_lane.size());
-    ign_lane.push_back(i);
+    ign_slot[ui] = static_cast<int>(ign_in[0].size());
     for (int k = 0; k < 3; ++k) {
       ign_in[static_cast<std::size_t>(k)].push_back(p_G[k]);
       ign_in[static_cast<std::size_t>(3 + k)].push_back(v_G[k]);
@@ -1993,7 +1991,7 @@ void MissionBatch::Impl::ignition_predictions_lanes() {
     ign_in[7].push_back(engines->full_thrust_n(lb.engine, i, 101325.0));
     ign_in[8].push_back(m.vehicle().engines.engine.mass_flow_max_kgps);
   }
-  const std::size_t nq = ign_lane.size();
+  const std::size_t nq = ign_in[0].size();
   if (nq == 0) return;
   for (auto* a : {&ign_throttle, &ign_time, &ign_height, &ign_speed, &ign_burn, &ign_divert}) a->resize(nq);
   ign_flags.resize(nq);
