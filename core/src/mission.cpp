@@ -2004,14 +2004,8 @@ void MissionBatch::Impl::ignition_predictions_lanes() {
   pin.thrust_max_n = ign_in[7].data();
   pin.mass_flow_max_kgps = ign_in[8].data();
   pin.n = static_cast<int>(nq);
-  gnc::IgnitionPredictorOutput pout;
-  pout.throttle_now = ign_throttle.data();
-  pout.time_to_ignition_s = ign_time.data();
-  pout.height_ignition_m = ign_height.data();
-  pout.speed_ignition_mps = ign_speed.data();
-  pout.burn_time_s = ign_burn.data();
-  pout.divert_ratio = ign_divert.data();
-  pout.flags = ign_flags.data();
+  const gnc::IgnitionPredictorOutput pout{ign_throttle.data(), ign_time.data(),   ign_height.data(), ign_speed.data(),
+                                          ign_burn.data(),     ign_divert.data(), ign_flags.data()};
   gnc::predict_ignition(ignition_trigger, pin, pout);
 }
 
