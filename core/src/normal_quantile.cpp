@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "common/error.h"
+#include "core/simd_math.h"
 
 namespace touchdown::core {
 
@@ -53,6 +54,18 @@ constexpr std::array<double, 8> kF = {1.0,
                                       7.86869131145613259100e-4, 1.84631831751005468180e-5, 1.42151175831644588870e-7,
                                       2.04426310338993978564e-15};
 
+// The tail branch of standard_normal_quantile for p in (0, 1) with |p - 0.5| > 0.425 (also
+// evaluated, and discarded, for central p by the batch below): log by simd_math (fdlibm's method,
+// within 2 ulp of std::log), so the scalar and the vector loop give the same bits and the draws do
+// not depend on the platform's libm (session 23; std::log before, one element at a time).
+inline double tail_value(double p, double q) {
+  double r = q < 0.0 ? p : 1.0 - p;  // 1 - p is exact for p >= 0.5 (Sterbenz lemma)
+  r = std::sqrt(-simd_math::log(r));
+  const double value = r <= 5.0 ? horner(kC, r - 1.6) / horner(kD, r - 1.6)   // min(p, 1-p) >= exp(-25)
+                                : horner(kE, r - 5.0) / horner(kF, r - 5.0);  // far tails
+  return q < 0.0 ? -value : value;
+}
+
 }  // namespace
 
 double standard_normal_quantile(double p) {
@@ -64,27 +77,27 @@ double standard_normal_quantile(double p) {
     const double r = std::fma(-q, q, 0.180625);
     return q * horner(kA, r) / horner(kB, r);
   }
-  double r = q < 0.0 ? p : 1.0 - p;  // 1 - p is exact for p >= 0.5 (Sterbenz lemma)
-  r = std::sqrt(-std::log(r));
-  const double value = r <= 5.0 ? horner(kC, r - 1.6) / horner(kD, r - 1.6)   // min(p, 1-p) >= exp(-25)
-                                : horner(kE, r - 5.0) / horner(kF, r - 5.0);  // far tails
-  return q < 0.0 ? -value : value;
+  return tail_value(p, q);
 }
 
 void standard_normal_quantiles(const double* p, double* z, int n) {
   TOUCHDOWN_CHECK(n >= 0 && n <= kMaxQuantileBatch, n);
-  // Central branch for a whole padded batch (a fixed trip count, so it vectorises at full width;
-  // padding and any NaN or out-of-range p only make values that are not used or that the tail
-  // pass replaces), the same operations as standard_normal_quantile.
+  // Both branches for a whole padded batch (a fixed trip count, so it vectorises at full width;
+  // padding is p = 0.5), the same operations as standard_normal_quantile, then a select. p outside
+  // (0, 1) or NaN (never from u01_open_53) takes the scalar function. The tails, 15 % of the draws,
+  // went one at a time through the scalar function and std::log until session 23: about 1 % of a
+  // campaign's CPU.
   double pp[kMaxQuantileBatch], zz[kMaxQuantileBatch];
   for (int i = 0; i < kMaxQuantileBatch; ++i) pp[i] = i < n ? p[i] : 0.5;
 #pragma omp simd
   for (int i = 0; i < kMaxQuantileBatch; ++i) {
-    const double q = pp[i] - 0.5;
+    const double pi = pp[i] > 0.0 && pp[i] < 1.0 ? pp[i] : 0.5;  // keeps the tail's log finite
+    const double q = pi - 0.5;
     const double r = std::fma(-q, q, 0.180625);
-    zz[i] = q * horner(kA, r) / horner(kB, r);
+    const double central = q * horner(kA, r) / horner(kB, r);
+    zz[i] = std::fabs(q) <= 0.425 ? central : tail_value(pi, q);
   }
-  for (int i = 0; i < n; ++i) z[i] = std::fabs(p[i] - 0.5) <= 0.425 ? zz[i] : standard_normal_quantile(p[i]);
+  for (int i = 0; i < n; ++i) z[i] = p[i] > 0.0 && p[i] < 1.0 ? zz[i] : standard_normal_quantile(p[i]);
 }
 
 }  // namespace touchdown::core
