@@ -269,9 +269,8 @@ TEST(SimdMath, VectorisedLaneLoopMatchesScalarCallsBitForBit) {
   // of all four g++ 12 vectorised none ("control flow in loop"), and this compared two scalar
   // paths (until session 19). The sincos, log and exp loops vectorise (-fopt-info-vec); split out,
   // log differed from the scalar call by 1 ulp in 3 arguments, through contraction of its sums of
-  // two products into FMAs, now explicit. The atan2 loop does not vectorise with g++ 12 (std::signbit
-  // of a computed value: docs/campaign_runner.md, session 18), so for atan2 this still compares
-  // scalar paths.
+  // two products into FMAs, now explicit. The atan2 loop vectorises since session 23 (its sign test
+  // an integer compare of the bits: g++ 12 does not vectorise std::signbit of a computed value).
   constexpr int kN = 1003;  // not a multiple of the vector width: exercises the remainder too
   std::vector<double> x(kN), y(kN), s(kN), c(kN), a(kN), l(kN), e(kN);
   std::mt19937_64 gen(3);

@@ -8,15 +8,16 @@
 // well under 1 ns (/work/shared/PERF-NOTES.md). These functions are plain inline arithmetic (no
 // calls, no tables, no data-dependent branches: every condition is a select), so a lane loop that
 // calls them vectorises like any other arithmetic, and every lane runs the same instructions
-// (results do not depend on the batch size or the lane's position). Known gap: g++ 12 vectorises
-// sincos but not yet atan2 ("no vectype for stmt" on a load in the inlined body); an atan2 loop
-// runs the inlined scalar kernel, still without the library call. The cause (session 18): g++ 12
-// does not vectorise std::signbit of a computed value. Written as copysign(1, x) < 0 the loop
-// vectorised, but its lanes then differed from the scalar kernel in the last bit (test
-// SimdMath.VectorisedLaneLoopMatchesScalarCallsBitForBit), so a flight's bits would depend on
-// whether its lane fell in the vector body or the remainder: not taken. Nor does g++ 12
-// vectorise std::fmax / std::fmin (it calls libm): max_num / min_num below are the same
-// functions as selects.
+// (results do not depend on the batch size or the lane's position). g++ 12 does not vectorise
+// std::signbit of a computed value ("no vectype for stmt" on a load in the inlined body): until
+// session 23 every atan2 loop ran the inlined scalar kernel. Written as copysign(1, x) < 0
+// (session 18) the loop vectorised, but its lanes then differed from the scalar kernel in the
+// last bit. atan2 now reads the sign bit as an integer compare of the bits, the same value as
+// std::signbit: its loops vectorise and every lane gets the scalar kernel's bits (test
+// SimdMath.VectorisedLaneLoopMatchesScalarCallsBitForBit; 2e6 random and special arguments
+// checked by hand, session 23), and the campaign's records stay bit for bit the same, 6 % faster.
+// Nor does g++ 12 vectorise std::fmax / std::fmin (it calls libm): max_num / min_num below are
+// the same functions as selects.
 //
 // Methods (references):
 // - sin/cos: Cody-Waite reduction x = n pi/2 + r, |r| <= pi/4 (W. J. Cody and W. Waite, Software
@@ -200,7 +201,7 @@ inline double atan2(double y, double x) {
   // Angle = k pi/4 + sign atan(t): fold adds pi/4, swap maps a -> pi/2 - a, x < 0 maps a -> pi - a.
   const double k0 = fold ? 1.0 : 0.0;
   const double k1 = swap ? 2.0 - k0 : k0;
-  const bool x_negative = std::signbit(x);
+  const bool x_negative = std::bit_cast<std::int64_t>(x) < 0;  // the sign bit (std::signbit does not vectorise)
   const double k = x_negative ? 4.0 - k1 : k1;
   const bool negate = swap != x_negative;
   const double c_hi = k == 0.0 ? 0.0 : k == 1.0 ? q1_hi : k == 2.0 ? q2_hi : k == 3.0 ? q3_hi : q4_hi;
