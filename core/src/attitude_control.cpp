@@ -3,28 +3,41 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/simd_math.h"
+
 namespace touchdown::core {
 
-void attitude_control_step(const AttitudeControlGains& g, std::size_t n, double dt_s, const AttitudeControlInputs& in,
-                           const AttitudeControlState& st, const AttitudeControlOutputs& out) {
+namespace {
+
+// The lanes' loop of attitude_control_step, with the natural-frequency floor per lane or one for
+// all (a template parameter, so that the loop has no conditional load and vectorises).
+template <bool kFloorPerLane>
+void attitude_control_lanes(const AttitudeControlGains& g, std::size_t n, double dt_s, const AttitudeControlInputs& in,
+                            const AttitudeControlState& st, const AttitudeControlOutputs& out) {
+  // simd_math's atan2 (within 2 ulp of std::atan2) since session 23, libm's one lane at a time
+  // before; fmax / fmin as simd_math's max_num / min_num (the same functions as selects).
+#pragma omp simd
   for (std::size_t i = 0; i < n; ++i) {
-    const double wn_floor = in.wn_floor_radps ? in.wn_floor_radps[i] : g.wn_floor_radps;
+    const double wn_floor = kFloorPerLane ? in.wn_floor_radps[i] : g.wn_floor_radps;
     // Pointing error: rotation taking x_B = (1, 0, 0) onto d_hat. Axis x_B x d_hat = (0, -dz, dy).
     const double dn = std::sqrt(in.dir_x[i] * in.dir_x[i] + in.dir_y[i] * in.dir_y[i] + in.dir_z[i] * in.dir_z[i]);
     const double inv = dn > 0.0 ? 1.0 / dn : 0.0;
-    const double dx = dn > 0.0 ? in.dir_x[i] * inv : 1.0, dy = in.dir_y[i] * inv, dz = in.dir_z[i] * inv;
+    // dx is 1 for a zero direction; written as a sum, not a select, because g++ 12 does not
+    // vectorise simd_math::atan2 of a select (its sign-bit test). The sum changes only a -0 to +0,
+    // where s > 0 and the angle is pi/2 either way.
+    const double dx = in.dir_x[i] * inv + (dn > 0.0 ? 0.0 : 1.0), dy = in.dir_y[i] * inv, dz = in.dir_z[i] * inv;
     const double s = std::sqrt(dy * dy + dz * dz);             // sin(angle)
-    const double angle = std::atan2(s, dx);                    // [0, pi]
+    const double angle = simd_math::atan2(s, dx);              // [0, pi]
     const double scale = s > 1e-12 ? angle / s : 1.0;          // error vector of magnitude = angle
     const double e_y = -dz * scale, e_z = dy * scale;
 
     // Scheduled natural frequency for pitch/yaw (same inertia assumed for both: use the larger).
-    const double i_yz = std::fmax(in.i_yy_kgm2[i], in.i_zz_kgm2[i]);
-    const double aero_rate = std::sqrt(std::fmax(in.aero_stiffness_nmprad[i], 0.0) / i_yz);
-    const double authority = std::sqrt(std::fmax(in.max_moment_yz_nm[i], 0.0) / (i_yz * g.error_ref_rad));
-    double wn = std::fmax(wn_floor, g.aero_margin * aero_rate);
-    wn = std::fmin(wn, std::fmin(authority, g.wn_ceiling_radps));
-    wn = std::fmax(wn, 1e-3);
+    const double i_yz = simd_math::max_num(in.i_yy_kgm2[i], in.i_zz_kgm2[i]);
+    const double aero_rate = std::sqrt(simd_math::max_num(in.aero_stiffness_nmprad[i], 0.0) / i_yz);
+    const double authority = std::sqrt(simd_math::max_num(in.max_moment_yz_nm[i], 0.0) / (i_yz * g.error_ref_rad));
+    double wn = simd_math::max_num(wn_floor, g.aero_margin * aero_rate);
+    wn = simd_math::min_num(wn, simd_math::min_num(authority, g.wn_ceiling_radps));
+    wn = simd_math::max_num(wn, 1e-3);
     const double kp = wn * wn;
     const double kd = 2.0 * g.zeta * wn;
     const double ki = g.ki_fraction * wn * wn * wn;
@@ -41,7 +54,7 @@ void attitude_control_step(const AttitudeControlGains& g, std::size_t n, double 
     // square-root controller of time-optimal slewing, with margin 1 - f; f = 0: linear PD).
     double fp = 1.0;
     if (g.braking_fraction > 0.0) {
-      const double alpha = std::fmax(in.max_moment_yz_nm[i], 0.0) / i_yz;
+      const double alpha = simd_math::max_num(in.max_moment_yz_nm[i], 0.0) / i_yz;
       const double w_linear = (kp / kd) * angle;
       const double w_braking = std::sqrt(2.0 * g.braking_fraction * alpha * angle);
       fp = w_linear > w_braking ? w_braking / w_linear : 1.0;
@@ -49,7 +62,7 @@ void attitude_control_step(const AttitudeControlGains& g, std::size_t n, double 
     double m_y = in.i_yy_kgm2[i] * (fp * kp * e_y - kd * wy + ki * st.integral_y_rad_s[i]) + gyro_y;
     double m_z = in.i_zz_kgm2[i] * (fp * kp * e_z - kd * wz + ki * st.integral_z_rad_s[i]) + gyro_z;
     // Saturate the pitch/yaw moment vector to the available authority, keeping its direction.
-    const double m_max = std::fmax(in.max_moment_yz_nm[i], 0.0);
+    const double m_max = simd_math::max_num(in.max_moment_yz_nm[i], 0.0);
     const double m_norm = std::sqrt(m_y * m_y + m_z * m_z);
     const bool saturated = m_norm > m_max;
     const double sat = saturated ? (m_norm > 0.0 ? m_max / m_norm : 0.0) : 1.0;
@@ -58,19 +71,27 @@ void attitude_control_step(const AttitudeControlGains& g, std::size_t n, double 
     // Conditional integration (anti-windup), clamped.
     if (!saturated && m_max > 0.0) {
       const double lim = g.integral_limit_rad_s;
-      st.integral_y_rad_s[i] = std::fmin(lim, std::fmax(-lim, st.integral_y_rad_s[i] + e_y * dt_s));
-      st.integral_z_rad_s[i] = std::fmin(lim, std::fmax(-lim, st.integral_z_rad_s[i] + e_z * dt_s));
+      st.integral_y_rad_s[i] = simd_math::min_num(lim, simd_math::max_num(-lim, st.integral_y_rad_s[i] + e_y * dt_s));
+      st.integral_z_rad_s[i] = simd_math::min_num(lim, simd_math::max_num(-lim, st.integral_z_rad_s[i] + e_z * dt_s));
     }
     // Roll: PD on the roll error, saturated.
     const double kp_r = g.roll_wn_radps * g.roll_wn_radps, kd_r = 2.0 * g.roll_zeta * g.roll_wn_radps;
     const double m_x_cmd = in.i_xx_kgm2[i] * (kp_r * in.roll_error_rad[i] - kd_r * wx) + gyro_x;
-    const double mx_max = std::fmax(in.max_moment_x_nm[i], 0.0);
-    out.moment_x_nm[i] = std::fmin(mx_max, std::fmax(-mx_max, m_x_cmd));
+    const double mx_max = simd_math::max_num(in.max_moment_x_nm[i], 0.0);
+    out.moment_x_nm[i] = simd_math::min_num(mx_max, simd_math::max_num(-mx_max, m_x_cmd));
     out.moment_y_nm[i] = m_y;
     out.moment_z_nm[i] = m_z;
     out.error_angle_rad[i] = angle;
     out.wn_radps[i] = wn;
   }
+}
+
+}  // namespace
+
+void attitude_control_step(const AttitudeControlGains& g, std::size_t n, double dt_s, const AttitudeControlInputs& in,
+                           const AttitudeControlState& st, const AttitudeControlOutputs& out) {
+  if (in.wn_floor_radps) attitude_control_lanes<true>(g, n, dt_s, in, st, out);
+  else attitude_control_lanes<false>(g, n, dt_s, in, st, out);
 }
 
 namespace {

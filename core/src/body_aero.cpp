@@ -6,6 +6,8 @@
 #include <numbers>
 #include <span>
 
+#include "core/simd_math.h"
+
 namespace touchdown::core {
 
 using Vec3 = Eigen::Vector3d;
@@ -93,10 +95,13 @@ namespace {
 struct PlaneGeometry {
   double alpha_t = 0, sin_phi = 0, cos_phi = 1;
 };
+// sqrt(vy^2 + vz^2) and simd_math's atan2 (within 2 ulp of std::atan2) since session 23, so the
+// lanes' loop vectorises; libm's hypot and atan2 before (airspeeds are far from overflow). The sum
+// of squares is an explicit FMA, so the vector loop and the one-lane functions fuse it alike.
 inline PlaneGeometry plane_geometry(double vx, double vy, double vz) {
   PlaneGeometry g;
-  const double cross = std::hypot(vy, vz);
-  g.alpha_t = std::atan2(cross, vx);
+  const double cross = std::sqrt(std::fma(vy, vy, vz * vz));
+  g.alpha_t = simd_math::atan2(cross, vx);
   g.sin_phi = cross > 1e-9 ? vy / cross : 0.0;
   g.cos_phi = cross > 1e-9 ? vz / cross : 1.0;
   return g;
@@ -154,7 +159,7 @@ void plane_terms_lanes(const aerodb::AeroTable& table, const BodyCoefficients& i
                        const double* mach, const std::array<const double*, 3>& v_air_B_mps, const double* qbar_pa,
                        BodyAeroScratch& s, Emit emit) {
   auto v_at = [&](int i) { return Vec3(v_air_B_mps[0][i], v_air_B_mps[1][i], v_air_B_mps[2][i]); };
-  // The lanes with loads, and their geometry (libm's hypot and atan2, as the one-lane functions).
+  // The lanes with loads, and their geometry (plane_geometry, as the one-lane functions).
   s.lanes.clear();
   for (int i = 0; i < n; ++i)
     if (on[i] && !(v_at(i).norm() < 1.0) && qbar_pa[i] > 0.0) s.lanes.push_back(i);
@@ -167,14 +172,26 @@ void plane_terms_lanes(const aerodb::AeroTable& table, const BodyCoefficients& i
     s.coef[c].resize(m);
     out[c] = s.coef[c].data();
   }
-  for (std::size_t j = 0; j < m; ++j) {
-    const int i = s.lanes[j];
-    const PlaneGeometry g = plane_geometry(v_air_B_mps[0][i], v_air_B_mps[1][i], v_air_B_mps[2][i]);
-    s.mach[j] = mach[i];
-    s.alpha[j] = g.alpha_t;
-    s.zero[j] = 0.0;
-    s.sin_phi[j] = g.sin_phi;
-    s.cos_phi[j] = g.cos_phi;
+  {
+    const int* __restrict lanes = s.lanes.data();
+    const double* __restrict vx = v_air_B_mps[0];
+    const double* __restrict vy = v_air_B_mps[1];
+    const double* __restrict vz = v_air_B_mps[2];
+    double* __restrict q_mach = s.mach.data();
+    double* __restrict q_alpha = s.alpha.data();
+    double* __restrict q_zero = s.zero.data();
+    double* __restrict q_sin = s.sin_phi.data();
+    double* __restrict q_cos = s.cos_phi.data();
+#pragma omp simd
+    for (std::size_t j = 0; j < m; ++j) {
+      const int i = lanes[j];
+      const PlaneGeometry g = plane_geometry(vx[i], vy[i], vz[i]);
+      q_mach[j] = mach[i];
+      q_alpha[j] = g.alpha_t;
+      q_zero[j] = 0.0;
+      q_sin[j] = g.sin_phi;
+      q_cos[j] = g.cos_phi;
+    }
   }
   table.lookup(m, s.mach.data(), s.alpha.data(), s.zero.data(), s.zero.data(), std::span<double* const>(out.data(), n_coef),
                aerodb::OutOfRange::kClamp);

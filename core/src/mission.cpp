@@ -1768,7 +1768,9 @@ void MissionBatch::Impl::gnc(double t, double h_gnc) {
   for (std::size_t k = 0; k < un; ++k)
     wn_floor[k] = phase[k] >= MissionPhase::meco_coast ? m.control.descent_wn_floor_radps : m.control.gains.wn_floor_radps;
   ain.wn_floor_radps = wn_floor.data();
-  attitude_control_step(m.control.gains, un, h_gnc, ain, ast, aout);
+  // Over the padded lanes (their outputs unused), so that every lane takes the loop's vector body
+  // and its bits never depend on the batch (the loop vectorises since session 23).
+  attitude_control_step(m.control.gains, static_cast<std::size_t>(np), h_gnc, ain, ast, aout);
   for (int i = 0; i < n; ++i) {
     const std::size_t ui = static_cast<std::size_t>(i);
     const bool eng = use_engines_for_control[ui] != 0;
