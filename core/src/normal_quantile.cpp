@@ -80,17 +80,16 @@ double standard_normal_quantile(double p) {
   return tail_value(p, q);
 }
 
-void standard_normal_quantiles(const double* p, double* z, int n) {
-  TOUCHDOWN_CHECK(n >= 0 && n <= kMaxQuantileBatch, n);
-  // Both branches for a whole padded batch (a fixed trip count, so it vectorises at full width;
-  // padding is p = 0.5), the same operations as standard_normal_quantile, then a select. p outside
-  // (0, 1) or NaN (never from u01_open_53) takes the scalar function. The tails, 15 % of the draws,
-  // went one at a time through the scalar function and std::log until session 23: about 1 % of a
-  // campaign's CPU.
-  double pp[kMaxQuantileBatch], zz[kMaxQuantileBatch];
-  for (int i = 0; i < kMaxQuantileBatch; ++i) pp[i] = i < n ? p[i] : 0.5;
+namespace {
+
+// standard_normal_quantiles over a padded batch of kWidth elements (padding p = 0.5): both branches
+// in one loop with a fixed trip count, so it vectorises at full width, then a select.
+template <int kWidth>
+void quantiles_padded(const double* p, double* z, int n) {
+  double pp[kWidth], zz[kWidth];
+  for (int i = 0; i < kWidth; ++i) pp[i] = i < n ? p[i] : 0.5;
 #pragma omp simd
-  for (int i = 0; i < kMaxQuantileBatch; ++i) {
+  for (int i = 0; i < kWidth; ++i) {
     const double pi = pp[i] > 0.0 && pp[i] < 1.0 ? pp[i] : 0.5;  // keeps the tail's log finite
     const double q = pi - 0.5;
     const double r = std::fma(-q, q, 0.180625);
@@ -98,6 +97,20 @@ void standard_normal_quantiles(const double* p, double* z, int n) {
     zz[i] = std::fabs(q) <= 0.425 ? central : tail_value(pi, q);
   }
   for (int i = 0; i < n; ++i) z[i] = p[i] > 0.0 && p[i] < 1.0 ? zz[i] : standard_normal_quantile(p[i]);
+}
+
+}  // namespace
+
+void standard_normal_quantiles(const double* p, double* z, int n) {
+  TOUCHDOWN_CHECK(n >= 0 && n <= kMaxQuantileBatch, n);
+  // Both branches for the batch padded to 8 or 16 elements (the sensors draw 6 at a time), the same
+  // operations as standard_normal_quantile per element, then a select. p outside (0, 1) or NaN
+  // (never from u01_open_53) takes the scalar function. The tails, 15 % of the draws, went one at
+  // a time through the scalar function and std::log until session 23: about 1 % of a campaign's
+  // CPU.
+  static_assert(kMaxQuantileBatch == 16);
+  if (n <= 8) quantiles_padded<8>(p, z, n);
+  else quantiles_padded<16>(p, z, n);
 }
 
 }  // namespace touchdown::core
