@@ -13,7 +13,10 @@
 //      the campaign's 128 (798 against 637 ns per evaluation): the same build read 4.35x with 8
 //      lanes and 5.3-5.7x with 128. Measured --repeat times, the median printed (session 18);
 //   4. 2 threads vs 1 on the same runs (wall time), measured --repeat times in alternation, the
-//      median printed (session 19; item 1 is the median's 2-thread run);
+//      median printed (session 19; item 1 is the median's 2-thread run). The 1-thread run is flown
+//      once pinned to each CPU the process may use and its wall time is their mean (session 23):
+//      this host's two cores have differed in speed by up to a quarter, and an unpinned 1-thread
+//      run on the faster or the slower one read 1.75x or 2.26x for the same build;
 //   5. peak resident memory of a campaign process for two run counts (summary output only) on the
 //      short test mission, to show that it does not grow with the run count;
 //   6. the cost of one sensor-noise normal (RunNormalSource: Philox4x64-10 block + inverse CDF),
@@ -28,6 +31,7 @@
 // (runs for item 3, default the runner's chunk size; flown alone they take about 55 ms each),
 // --repeat R (items 3 and 4's measurements, default 3: the medians are printed), --rss-runs A,B (default
 // 400,1600), --campaign FILE.
+#include <sched.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -77,6 +81,29 @@ tc::RunnerSummary run(const tc::Campaign& c, const fs::path& out, int threads) {
   o.progress = tc::ProgressStyle::quiet;
   o.handle_signals = false;
   return tc::run_campaign(c, o);
+}
+
+/// The CPUs this thread may run on.
+std::vector<int> allowed_cpus() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  std::vector<int> cpus;
+  if (sched_getaffinity(0, sizeof(set), &set) != 0) return cpus;
+  for (int c = 0; c < CPU_SETSIZE; ++c)
+    if (CPU_ISSET(c, &set)) cpus.push_back(c);
+  return cpus;
+}
+
+/// Runs `f` with this thread pinned to `cpu`, then restores its affinity.
+template <class F>
+void pinned_to(int cpu, F f) {
+  cpu_set_t old_set, one;
+  CPU_ZERO(&one);
+  CPU_SET(cpu, &one);
+  const bool saved = sched_getaffinity(0, sizeof(old_set), &old_set) == 0;
+  const bool pinned = saved && sched_setaffinity(0, sizeof(one), &one) == 0;
+  f();
+  if (pinned) sched_setaffinity(0, sizeof(old_set), &old_set);
 }
 
 /// Peak RSS [MiB] of a child process that runs `n_runs` of `campaign_file` on 2 threads.
@@ -154,20 +181,32 @@ int main(int argc, char** argv) {
   // (session 19).
   struct Item4 {
     double wall_two = 0, cpu_two = 0, wall_one = 0, cpu_one = 0;
+    std::string wall_one_per_cpu;  // the 1-thread runs' wall times [s], one per CPU
   };
   std::vector<Item4> item4;
   tc::RunnerSummary two;
   for (int r = 0; r < std::max(repeat, 1); ++r) {
     Item4 m;
-    double t0 = wall_s(), c0 = process_cpu_s();
+    const double t0 = wall_s(), c0 = process_cpu_s();
     two = run(c, dir / "two.h5", 2);
     m.wall_two = wall_s() - t0;
     m.cpu_two = process_cpu_s() - c0;
-    t0 = wall_s();
-    c0 = process_cpu_s();
-    (void)run(c, dir / "one.h5", 1);
-    m.wall_one = wall_s() - t0;
-    m.cpu_one = process_cpu_s() - c0;
+    // One thread on each CPU in turn (a 1-thread campaign runs on the calling thread), the mean.
+    const std::vector<int> cpus = allowed_cpus();
+    for (int cpu : cpus.empty() ? std::vector<int>{-1} : cpus) {
+      double w = 0, cpu_s = 0;
+      auto one = [&] {
+        const double t1 = wall_s(), c1 = process_cpu_s();
+        (void)run(c, dir / "one.h5", 1);
+        w = wall_s() - t1;
+        cpu_s = process_cpu_s() - c1;
+      };
+      if (cpu >= 0) pinned_to(cpu, one);
+      else one();
+      m.wall_one += w / static_cast<double>(std::max<std::size_t>(cpus.size(), 1));
+      m.cpu_one += cpu_s / static_cast<double>(std::max<std::size_t>(cpus.size(), 1));
+      m.wall_one_per_cpu += (m.wall_one_per_cpu.empty() ? "" : " / ") + std::to_string(w).substr(0, 4);
+    }
     item4.push_back(m);
   }
   std::string speedups;
@@ -270,10 +309,10 @@ int main(int argc, char** argv) {
               static_cast<unsigned long long>(n_alone), 1e9 * cpu_batch / evals_batch, 1e9 * cpu_alone / evals_alone,
               identical ? "yes" : "NO");
   std::printf("4. 2 threads vs 1 on the same %llu runs: %.2fx, the median of %zu (%s; the median's %.2f s vs %.2f s "
-              "wall; issue goal >= 1.9x); CPU time / wall time %.2f and %.2f (below 2 and 1: other processes held "
-              "the cores, the ratio is not the code's)\n",
+              "wall, 1 thread the mean of one run pinned to each CPU: %s s; issue goal >= 1.9x); CPU time / wall "
+              "time %.2f and %.2f (below 2 and 1: other processes held the cores, the ratio is not the code's)\n",
               static_cast<unsigned long long>(n_runs), wall_one / wall_two, item4.size(), speedups.c_str(), wall_two,
-              wall_one, cpu_two / wall_two, cpu_one / wall_one);
+              wall_one, median4.wall_one_per_cpu.c_str(), cpu_two / wall_two, cpu_one / wall_one);
   std::printf("5. peak RSS of a campaign process (short test mission, summary output, 2 threads): %.0f MiB for "
               "%llu runs, %.0f MiB for %llu runs (flat in the run count; issue: < 1 GiB for 100,000 runs); "
               "this process: %.0f MiB\n",
