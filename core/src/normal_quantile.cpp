@@ -106,8 +106,8 @@ void standard_normal_quantiles(const double* p, double* z, int n) {
   // Both branches for the batch padded to 8 or 16 elements (the sensors draw 6 at a time), the same
   // operations as standard_normal_quantile per element, then a select. p outside (0, 1) or NaN
   // (never from u01_open_53) takes the scalar function. The tails, 15 % of the draws, went one at
-  // a time through the scalar function and std::log until session 23: about 1 % of a campaign's
-  // CPU.
+  // a time through the scalar function and std::log until session 23; this batch (with the padding
+  // to 8) took about 6 % off a campaign's CPU (docs/campaign_runner.md, session 23).
   static_assert(kMaxQuantileBatch == 16);
   if (n <= 8) quantiles_padded<8>(p, z, n);
   else quantiles_padded<16>(p, z, n);
