@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -209,6 +211,58 @@ TEST(AttitudeControl, APerLaneFloorIsEachLaneFlownWithItsOwnGains) {
   }
   EXPECT_EQ(wn[0], 0.5);  // the floor itself where neither the airflow nor the authority bind
   EXPECT_EQ(wn[1], 3.5);
+}
+
+TEST(AttitudeControl, ALaneGetsTheSameBitsInTheVectorBodyAndTheRemainderAsAlone) {
+  // The lanes' loop vectorises (session 23): 19 lanes run 8-wide bodies and a remainder, and each
+  // lane's outputs and state must be those of the lane flown alone, bit for bit (a flight must not
+  // depend on its position in the batch). Directions, rates and authorities vary per lane, with
+  // saturated, unsaturated, zero-direction and zero-authority lanes among them.
+  AttitudeControlGains g;
+  const std::size_t n = 19;
+  std::vector<double> dx(n), dy(n), dz(n), roll(n), wx(n), wy(n), wz(n), ixx(n), iyy(n), izz(n), aero(n), mmax(n),
+      mxmax(n), floor(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double a = 0.37 * static_cast<double>(i);
+    dx[i] = std::cos(a);
+    dy[i] = 0.3 * std::sin(1.7 * a);
+    dz[i] = 0.2 * std::cos(2.3 * a);
+    roll[i] = 0.01 * std::sin(a);
+    wx[i] = 0.02 * std::cos(3.1 * a);
+    wy[i] = 0.03 * std::sin(0.9 * a);
+    wz[i] = -0.01 * std::cos(1.3 * a);
+    ixx[i] = 1e4 * (1.0 + 0.1 * i);
+    iyy[i] = 1e6 * (1.0 + 0.05 * i);
+    izz[i] = 1e6 * (1.2 - 0.02 * i);
+    aero[i] = i % 3 == 0 ? 0.0 : 2e5 * static_cast<double>(i);
+    mmax[i] = i % 5 == 0 ? 2e4 : 5e6;  // every fifth lane saturates
+    mxmax[i] = 1e4;
+    floor[i] = i % 2 ? 0.5 : 3.5;
+  }
+  dx[7] = dy[7] = dz[7] = 0.0;  // no direction: the x_B default
+  mmax[11] = 0.0;               // no authority
+  std::vector<double> iy(n, 0.01), iz(n, -0.01), mx(n), my(n), mz(n), err(n), wn(n);
+  const AttitudeControlInputs in{dx.data(),  dy.data(),  dz.data(),  roll.data(), wx.data(),   wy.data(),    wz.data(),
+                                 ixx.data(), iyy.data(), izz.data(), aero.data(), mmax.data(), mxmax.data(), floor.data()};
+  attitude_control_step(g, n, 0.02, in, AttitudeControlState{iy.data(), iz.data()},
+                        AttitudeControlOutputs{mx.data(), my.data(), mz.data(), err.data(), wn.data()});
+  for (std::size_t i = 0; i < n; ++i) {
+    double iy1 = 0.01, iz1 = -0.01, mx1 = 0, my1 = 0, mz1 = 0, err1 = 0, wn1 = 0;
+    const AttitudeControlInputs in1{&dx[i],  &dy[i],  &dz[i],  &roll[i], &wx[i],   &wy[i],    &wz[i],
+                                    &ixx[i], &iyy[i], &izz[i], &aero[i], &mmax[i], &mxmax[i], &floor[i]};
+    attitude_control_step(g, 1, 0.02, in1, AttitudeControlState{&iy1, &iz1},
+                          AttitudeControlOutputs{&mx1, &my1, &mz1, &err1, &wn1});
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(mx[i]), std::bit_cast<std::uint64_t>(mx1)) << i;
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(my[i]), std::bit_cast<std::uint64_t>(my1)) << i;
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(mz[i]), std::bit_cast<std::uint64_t>(mz1)) << i;
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(err[i]), std::bit_cast<std::uint64_t>(err1)) << i;
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(wn[i]), std::bit_cast<std::uint64_t>(wn1)) << i;
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(iy[i]), std::bit_cast<std::uint64_t>(iy1)) << i;
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(iz[i]), std::bit_cast<std::uint64_t>(iz1)) << i;
+  }
+  EXPECT_EQ(err[7], 0.0);  // the zero direction is the x_B axis itself
+  EXPECT_EQ(my[11], 0.0);  // no authority, no moment
+  EXPECT_EQ(mz[11], 0.0);
 }
 
 TEST(AttitudeControl, LanesAreIndependentAndSchedulingIsCappedByAuthority) {

@@ -16,6 +16,10 @@
 // std::signbit: its loops vectorise and every lane gets the scalar kernel's bits (test
 // SimdMath.VectorisedLaneLoopMatchesScalarCallsBitForBit; 2e6 random and special arguments
 // checked by hand, session 23), and the campaign's records stay bit for bit the same, 6 % faster.
+// One gap is left: a loop whose x argument is a select (c ? a : b) still does not vectorise with
+// g++ 12 (the bit test of a select); the sign test x < 0 || (x == 0 && 1 / x < 0) would, at the
+// price of a division in every call. Callers write such an x as a sum instead (the attitude law's
+// zero-direction default, core/src/attitude_control.cpp).
 // Nor does g++ 12 vectorise std::fmax / std::fmin (it calls libm): max_num / min_num below are
 // the same functions as selects.
 //
